@@ -1,0 +1,132 @@
+"""The ``slam-uav`` command line (typer + rich).
+
+User mistakes (unknown world/nav/config key, bad value, unwritable output) print one line
+``slam-uav: error: ...`` and exit with code 2; a timed-out mission still exits 0.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from slam_uav.config import load_config
+from slam_uav.errors import UserError
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="Indoor quadrotor exploration in PyBullet with KISS-ICP + GTSAM SLAM.",
+)
+console = Console(stderr=True)
+out_console = Console()
+
+
+@app.command("worlds")
+def worlds_cmd() -> None:
+    """List the bundled worlds: free area, obstacles, anchors, start poses."""
+    from slam_uav.eval.truth_map import free_area_m2
+    from slam_uav.sim.world_spec import list_world_names, load_world_spec
+
+    table = Table(title="slam_uav worlds")
+    for col in ("name", "free area m²", "obstacles", "anchors", "starts", "tour m"):
+        table.add_column(col, justify="left" if col == "name" else "right")
+    for name in list_world_names():
+        spec = load_world_spec(name)
+        table.add_row(
+            name, f"{free_area_m2(spec):.1f}", str(len(spec.obstacles)), str(len(spec.anchors)),
+            str(len(spec.starts)), f"{spec.tour_length_m():.0f}",
+        )
+    out_console.print(table)
+
+
+@app.command("run")
+def run_cmd(
+    world: str = typer.Option("map2", help="world name (see `slam-uav worlds`) or spec path"),
+    nav: str = typer.Option("tour", help="navigation: tour"),
+    start: int = typer.Option(0, help="start pose index (0-9)"),
+    seed: int = typer.Option(0, help="random seed; the same seed gives the same run"),
+    out: Path | None = typer.Option(None, help="output folder [runs/WORLD-NAV-sSTART-seedSEED]"),
+    rrd: Path | None = typer.Option(None, help="rerun recording file [OUT/run.rrd]"),
+    no_rrd: bool = typer.Option(False, "--no-rrd", help="do not record"),
+    max_time: float | None = typer.Option(None, help="sim-time limit, s (mission.max_time_s)"),
+    config: Path | None = typer.Option(None, help="TOML or YAML config file"),
+    set_: list[str] = typer.Option([], "--set", help="override a config value: key=value"),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress display"),
+) -> None:
+    """Fly one headless mission and write results.json, trajectories and run.rrd."""
+    import json
+
+    from slam_uav.mission import run_mission
+
+    overrides = [f"seed={seed}", *set_]
+    if max_time is not None:
+        overrides.append(f"mission.max_time_s={max_time}")
+    cfg = load_config(config, overrides)
+    out_dir = out if out is not None else Path("runs") / f"{Path(world).stem}-{nav}-s{start}-seed{seed}"
+    rrd_path = None if no_rrd else (rrd if rrd is not None else out_dir / "run.rrd")
+
+    progress = Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("sim {task.completed:.0f}/{task.total:.0f} s"),
+        TextColumn("{task.fields[rtf]}"),
+        TimeElapsedColumn(),
+        console=console,
+        disable=quiet or not console.is_terminal,
+        transient=True,
+    )
+    with progress:
+        task = progress.add_task(f"{Path(world).stem} {nav}", total=cfg.mission.max_time_s, rtf="")
+
+        def report(t: float, rtf: float) -> None:
+            progress.update(task, completed=t, rtf=f"{rtf:.1f}x real time")
+
+        outcome = run_mission(world, nav, start, cfg, out_dir, rrd_path, report)
+    res = outcome.results
+    keys = (
+        "world", "nav", "start", "seed", "completed", "reason", "sim_time_s", "distance_m",
+        "coverage", "collisions", "stops", "ate_rmse_m", "wall_time_s", "real_time_factor",
+    )
+    table = Table(title=f"mission {out_dir}", show_header=False)
+    for key in keys:
+        table.add_row(key, json.dumps(res.get(key)))
+    out_console.print(table)
+    out_console.print(f"wrote {out_dir / 'results.json'}" + (f", {rrd_path}" if rrd_path else ""))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: run the typer app, turning user errors into one line and exit code 2."""
+    command = typer.main.get_command(app)
+    try:
+        command.main(args=argv, prog_name="slam-uav", standalone_mode=False)
+    except UserError as exc:
+        console.print(f"slam-uav: error: {exc}", markup=False, highlight=False, soft_wrap=True)
+        return 2
+    except typer.Abort:
+        console.print("slam-uav: aborted", markup=False)
+        return 130
+    except typer.Exit as exc:
+        return int(exc.exit_code or 0)
+    except Exception as exc:
+        # typer vendors click (typer._click) in recent versions: match its UsageError by name
+        if not any(cls.__name__ == "UsageError" for cls in type(exc).__mro__):
+            raise
+        message = exc.format_message().replace("\n", " ")
+        console.print(f"slam-uav: error: {message}", markup=False, highlight=False, soft_wrap=True)
+        return 2
+    return 0
+
+
+def entry() -> None:
+    """Console-script entry point."""
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    entry()

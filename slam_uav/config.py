@@ -1,0 +1,211 @@
+"""Run configuration: one pydantic section per stage, loaded from TOML/YAML, overridden by ``--set``.
+
+Every field has a unit in its name or description and a validated range, so a value out of
+range is a user error with a one-line message (see :func:`load_config`).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from slam_uav.errors import UserError
+
+
+class Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+
+
+class PhysicsConfig(Section):
+    rate_hz: int = Field(240, ge=60, le=2000, description="physics step rate, Hz")
+    gravity_mps2: float = Field(9.81, gt=0.0, le=20.0)
+
+
+class QuadrotorConfig(Section):
+    """Rotor and airframe parameters not in the URDF (mass and inertia come from the URDF)."""
+
+    urdf: str = Field("quadrotor.urdf", description="file name in the worlds data folder")
+    thrust_coeff_n_per_rad2s2: float = Field(9.2e-6, gt=0.0, description="kf: thrust = kf * w^2")
+    torque_coeff_nm_per_rad2s2: float = Field(
+        1.47e-7, ge=0.0, description="km: rotor reaction torque = km * w^2"
+    )
+    motor_time_constant_s: float = Field(0.03, gt=0.0, le=1.0, description="first-order motor lag")
+    rotor_speed_min_rads: float = Field(60.0, ge=0.0, description="idle rotor speed, rad/s")
+    rotor_speed_max_rads: float = Field(1000.0, gt=0.0, description="rotor speed limit, rad/s")
+    linear_drag_n_per_mps: list[float] = Field(
+        default_factory=lambda: [0.25, 0.25, 0.35],
+        min_length=3,
+        max_length=3,
+        description="body-frame linear drag coefficients (x, y, z), N/(m/s)",
+    )
+    angular_drag_nm_per_rads: float = Field(
+        2e-4, ge=0.0, description="rotational drag, N*m/(rad/s)"
+    )
+
+
+class ControllerConfig(Section):
+    """Cascaded gains: position -> velocity -> attitude -> body rate -> mixer."""
+
+    pos_kp: float = Field(1.2, gt=0.0, description="position P gain, 1/s")
+    vel_kp: float = Field(2.5, gt=0.0, description="velocity P gain, 1/s")
+    vel_ki: float = Field(0.4, ge=0.0, description="velocity I gain, 1/s^2")
+    alt_kp: float = Field(2.0, gt=0.0, description="altitude P gain, 1/s")
+    vz_kp: float = Field(4.0, gt=0.0, description="vertical velocity P gain, 1/s")
+    vz_ki: float = Field(2.0, ge=0.0, description="vertical velocity I gain, 1/s^2")
+    att_kp: float = Field(8.0, gt=0.0, description="attitude P gain, 1/s")
+    yaw_kp: float = Field(3.0, gt=0.0, description="yaw P gain, 1/s")
+    rate_kp: float = Field(20.0, gt=0.0, description="body-rate P gain (torque = J * k * error), 1/s")
+    max_speed_mps: float = Field(1.0, gt=0.0, le=10.0, description="horizontal speed limit")
+    max_vz_mps: float = Field(0.8, gt=0.0, le=5.0)
+    max_tilt_deg: float = Field(20.0, gt=0.0, le=45.0)
+    max_yaw_rate_rps: float = Field(1.5, gt=0.0, le=10.0)
+    rate_hz: int = Field(240, ge=50, le=2000, description="control loop rate (divides physics)")
+
+
+class LidarConfig(Section):
+    """Planar scanner like the Hokuyo UTM-30LX, mounted under the body."""
+
+    rate_hz: float = Field(40.0, gt=0.0, le=240.0)
+    beams: int = Field(1081, ge=3, le=16383)
+    fov_deg: float = Field(270.0, gt=0.0, le=360.0)
+    range_min_m: float = Field(0.1, ge=0.0)
+    range_max_m: float = Field(30.0, gt=0.0, le=200.0)
+    range_noise_std_m: float = Field(0.01, ge=0.0, le=1.0)
+    ray_threads: int = Field(0, ge=0, le=64, description="pybullet rayTestBatch numThreads (0 = all)")
+
+
+class UwbConfig(Section):
+    """Two-way ranging to wall anchors."""
+
+    rate_hz: float = Field(10.0, gt=0.0, le=240.0, description="ranging epochs per second")
+    range_noise_std_m: float = Field(0.1, ge=0.0, le=5.0, description="LOS range noise")
+    nlos_bias_min_m: float = Field(0.2, ge=0.0, le=10.0)
+    nlos_bias_max_m: float = Field(1.5, ge=0.0, le=20.0)
+    nlos_noise_std_m: float = Field(0.3, ge=0.0, le=5.0)
+    nlos_probability: float = Field(
+        0.1, ge=0.0, le=1.0, description="chance a geometric LOS range suffers multipath like NLOS"
+    )
+    dropout_probability: float = Field(0.05, ge=0.0, le=1.0)
+    max_range_m: float = Field(40.0, gt=0.0, le=500.0)
+
+
+class SonarConfig(Section):
+    rate_hz: float = Field(20.0, gt=0.0, le=240.0)
+    range_min_m: float = Field(0.03, ge=0.0)
+    range_max_m: float = Field(4.0, gt=0.0, le=20.0)
+    range_noise_std_m: float = Field(0.005, ge=0.0, le=1.0)
+
+
+class ImuConfig(Section):
+    rate_hz: float = Field(120.0, ge=100.0, le=1000.0)
+    accel_noise_std_mps2: float = Field(0.05, ge=0.0, le=5.0, description="white noise per sample")
+    gyro_noise_std_rps: float = Field(0.003, ge=0.0, le=1.0, description="white noise per sample")
+    accel_bias_rw_mps2_sqrts: float = Field(1e-3, ge=0.0, le=1.0, description="bias random walk")
+    gyro_bias_rw_rps_sqrts: float = Field(1e-4, ge=0.0, le=1.0, description="bias random walk")
+
+
+class MissionConfig(Section):
+    cruise_altitude_m: float = Field(1.0, gt=0.3, le=2.2)
+    takeoff_timeout_s: float = Field(10.0, gt=0.0)
+    max_time_s: float = Field(1800.0, gt=0.0, le=36000.0, description="sim-time limit of a run")
+    waypoint_tolerance_m: float = Field(0.25, gt=0.0, le=5.0)
+    tour_speed_mps: float = Field(1.0, gt=0.0, le=5.0, description="carrot speed along the tour")
+
+
+class RecordingConfig(Section):
+    pose_rate_hz: float = Field(20.0, gt=0.0, le=240.0)
+    lidar_rate_hz: float = Field(10.0, ge=0.0, le=240.0, description="0 disables LIDAR logging")
+    scalars_rate_hz: float = Field(10.0, gt=0.0, le=240.0)
+    path_rate_hz: float = Field(1.0, gt=0.0, le=240.0)
+
+
+class Config(Section):
+    seed: int = Field(0, ge=0, le=2**32 - 1)
+    physics: PhysicsConfig = Field(default_factory=PhysicsConfig)
+    quadrotor: QuadrotorConfig = Field(default_factory=QuadrotorConfig)
+    controller: ControllerConfig = Field(default_factory=ControllerConfig)
+    lidar: LidarConfig = Field(default_factory=LidarConfig)
+    uwb: UwbConfig = Field(default_factory=UwbConfig)
+    sonar: SonarConfig = Field(default_factory=SonarConfig)
+    imu: ImuConfig = Field(default_factory=ImuConfig)
+    mission: MissionConfig = Field(default_factory=MissionConfig)
+    recording: RecordingConfig = Field(default_factory=RecordingConfig)
+
+
+def _read_file(path: Path) -> dict[str, Any]:
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise UserError(f"cannot read config file {path}: {exc.strerror}") from None
+    try:
+        if path.suffix.lower() == ".toml":
+            data = tomllib.loads(text)
+        elif path.suffix.lower() in (".yaml", ".yml"):
+            data = yaml.safe_load(text) or {}
+        else:
+            raise UserError(f"config file {path} must end in .toml, .yaml or .yml")
+    except (tomllib.TOMLDecodeError, yaml.YAMLError) as exc:
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise UserError(f"config file {path} is not valid: {first}") from None
+    if not isinstance(data, dict):
+        raise UserError(f"config file {path} must hold a mapping of sections")
+    return data
+
+
+def _set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
+    parts = key.split(".")
+    node: Any = Config()
+    target = data
+    for i, part in enumerate(parts):
+        fields = type(node).model_fields if isinstance(node, BaseModel) else {}
+        if part not in fields:
+            raise UserError(f"unknown config key '{key}'")
+        node = getattr(node, part)
+        if i == len(parts) - 1:
+            if isinstance(node, BaseModel):
+                raise UserError(f"config key '{key}' is a section; set one of its fields")
+            target[part] = value
+        else:
+            if not isinstance(node, BaseModel):
+                raise UserError(f"unknown config key '{key}'")
+            target = target.setdefault(part, {})
+            if not isinstance(target, dict):
+                raise UserError(f"config key '{'.'.join(parts[: i + 1])}' must be a section")
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Split ``a.b=value``; the value is parsed as YAML (numbers, bools, lists)."""
+    key, sep, raw = text.partition("=")
+    if not sep or not key.strip():
+        raise UserError(f"--set expects key=value, got '{text}'")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else raw
+    except yaml.YAMLError:
+        value = raw
+    return key.strip(), value
+
+
+def load_config(path: Path | None = None, overrides: list[str] | tuple[str, ...] = ()) -> Config:
+    """Build a :class:`Config` from an optional file and ``key=value`` overrides.
+
+    Raises :class:`UserError` with one line naming the bad key or value.
+    """
+    data: dict[str, Any] = _read_file(path) if path is not None else {}
+    for key in data:
+        if key not in Config.model_fields:
+            raise UserError(f"unknown config key '{key}' in {path}")
+    for text in overrides:
+        key, value = parse_override(text)
+        _set_dotted(data, key, value)
+    try:
+        return Config.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        loc = ".".join(str(p) for p in err["loc"])
+        if err["type"] == "extra_forbidden":
+            raise UserError(f"unknown config key '{loc}'") from None
+        raise UserError(f"config value {loc}: {err['msg']}") from None

@@ -1,0 +1,1 @@
+"""File formats: TUM trajectories, map_server maps, dataset readers, world importers."""

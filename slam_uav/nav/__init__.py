@@ -1,0 +1,1 @@
+"""Navigation algorithms: each reads (pose estimate, grid, latest scan) and returns a setpoint."""

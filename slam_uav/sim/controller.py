@@ -1,0 +1,168 @@
+"""Cascaded flight controller: position -> velocity -> attitude -> body rate -> motor mixing.
+
+* Position (P) gives a horizontal velocity setpoint, limited to ``max_speed_mps``; altitude (P)
+  gives a vertical speed setpoint limited to ``max_vz_mps``.
+* Velocity (PI, world frame) gives a desired acceleration; with gravity this is the desired
+  thrust vector, tilted at most ``max_tilt_deg``.
+* Attitude: the geometric attitude error of Lee et al. (2010) on SO(3) between the current
+  rotation and the one whose z axis is the thrust vector at the desired yaw, times a P gain,
+  gives body-rate setpoints.
+* Body rates (P on inertia-scaled error plus the gyroscopic term) give body torques.
+* Mixing inverts the X-quad allocation (collective thrust, three torques -> four rotor
+  thrusts), clips every rotor to its speed limits and returns rotor speed commands, rad/s.
+
+The controller sees a :class:`FlightState`: whatever estimate of the vehicle the mission gives
+it (altitude from the sonar filter, attitude/rates from the autopilot's attitude source). It
+never reads pybullet.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from slam_uav.config import ControllerConfig
+from slam_uav.sim.quadrotor import VehicleParams
+from slam_uav.types import PositionCommand, Setpoint, VelocityCommand
+
+
+@dataclass(frozen=True, slots=True)
+class FlightState:
+    """Vehicle state as the controller sees it: world-frame position m (z = altitude above the
+    floor), world velocity m/s, rotation world-from-body, body angular rate rad/s."""
+
+    position_m: np.ndarray
+    velocity_mps: np.ndarray
+    rotation: np.ndarray
+    body_rate_rps: np.ndarray
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class FlightController:
+    """Turns setpoints into rotor speed commands. Call :meth:`update` at ``cfg.rate_hz``."""
+
+    def __init__(self, cfg: ControllerConfig, vehicle: VehicleParams, gravity_mps2: float) -> None:
+        self.cfg = cfg
+        self.vehicle = vehicle
+        self.g = gravity_mps2
+        self._inertia_f = vehicle.inertia_diag_kgm2.tolist()
+        xy = vehicle.rotor_positions_body_m
+        yaw_per_thrust = -vehicle.rotor_spin_ccw * vehicle.torque_coeff / vehicle.thrust_coeff
+        allocation = np.vstack([np.ones(4), xy[:, 1], -xy[:, 0], yaw_per_thrust])
+        self._mix = np.linalg.inv(allocation)
+        kf = vehicle.thrust_coeff
+        self._thrust_min = kf * vehicle.rotor_speed_min_rads**2
+        self._thrust_max = kf * vehicle.rotor_speed_max_rads**2
+        self._tan_tilt = math.tan(math.radians(cfg.max_tilt_deg))
+        self.reset()
+
+    def reset(self) -> None:
+        self._vel_integral = [0.0, 0.0, 0.0]
+        self._yaw_ref: float | None = None
+        self.saturated = False
+
+    def velocity_setpoint(
+        self, sp: Setpoint, state: FlightState
+    ) -> tuple[tuple[float, float, float], float]:
+        """World velocity setpoint (vx, vy, vz) m/s and yaw-rate feed-forward rad/s."""
+        cfg = self.cfg
+        px, py, pz = state.position_m.tolist()
+        vz = cfg.alt_kp * (sp.altitude_m - pz)
+        vz = min(max(vz, -cfg.max_vz_mps), cfg.max_vz_mps)
+        if isinstance(sp, PositionCommand):
+            vx = cfg.pos_kp * (sp.x_m - px)
+            vy = cfg.pos_kp * (sp.y_m - py)
+            yaw_rate = 0.0
+            if sp.yaw_rad is not None:
+                self._yaw_ref = sp.yaw_rad
+        elif isinstance(sp, VelocityCommand):
+            vx, vy = sp.vx_mps, sp.vy_mps
+            if sp.frame == "body":
+                yaw = math.atan2(state.rotation[1, 0], state.rotation[0, 0])
+                c, s = math.cos(yaw), math.sin(yaw)
+                vx, vy = c * vx - s * vy, s * vx + c * vy
+            yaw_rate = min(max(sp.yaw_rate_rps, -cfg.max_yaw_rate_rps), cfg.max_yaw_rate_rps)
+        else:
+            raise TypeError(f"not a setpoint: {sp!r}")
+        speed = math.hypot(vx, vy)
+        if speed > cfg.max_speed_mps:
+            vx, vy = vx * cfg.max_speed_mps / speed, vy * cfg.max_speed_mps / speed
+        return (vx, vy, vz), yaw_rate
+
+    def update(self, sp: Setpoint, state: FlightState, dt: float) -> np.ndarray:
+        """One control step; returns the four rotor speed commands, rad/s.
+
+        Written with scalar floats rather than small numpy arrays: this runs at every
+        physics step, and numpy's per-call overhead on 3-vectors would cost 5x more.
+        """
+        cfg = self.cfg
+        r = state.rotation.tolist()
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r
+        yaw = math.atan2(r10, r00)
+        if self._yaw_ref is None:
+            self._yaw_ref = yaw
+        v_sp, yaw_rate = self.velocity_setpoint(sp, state)
+        # keep the yaw reference within reach so a blocked yaw cannot wind up
+        self._yaw_ref = yaw + max(-0.5, min(0.5, _wrap(self._yaw_ref + yaw_rate * dt - yaw)))
+
+        # velocity PI -> desired acceleration (world)
+        vx, vy, vz = state.velocity_mps.tolist()
+        ex, ey, ez = v_sp[0] - vx, v_sp[1] - vy, v_sp[2] - vz
+        ix, iy, iz = self._vel_integral
+        fx = cfg.vel_kp * ex + cfg.vel_ki * ix
+        fy = cfg.vel_kp * ey + cfg.vel_ki * iy
+        # thrust vector per unit mass, tilt-limited (the horizontal part is cut, not the vertical)
+        fz = max(cfg.vz_kp * ez + cfg.vz_ki * iz + self.g, 0.2 * self.g)
+        horizontal = math.hypot(fx, fy)
+        limit = self._tan_tilt * fz
+        tilt_limited = horizontal > limit
+        if tilt_limited:
+            fx *= limit / horizontal
+            fy *= limit / horizontal
+        if not (tilt_limited or self.saturated):  # conditional integration (anti-windup)
+            lim = 2.0
+            self._vel_integral = [
+                min(lim, max(-lim, ix + ex * dt)),
+                min(lim, max(-lim, iy + ey * dt)),
+                min(lim, max(-lim, iz + ez * dt)),
+            ]
+
+        # desired rotation: b3 along the thrust vector, b1 toward the desired yaw
+        n = math.sqrt(fx * fx + fy * fy + fz * fz)
+        b3x, b3y, b3z = fx / n, fy / n, fz / n
+        hx, hy = math.cos(self._yaw_ref), math.sin(self._yaw_ref)
+        b2x, b2y, b2z = -b3z * hy, b3z * hx, b3x * hy - b3y * hx  # b3 x heading (heading z = 0)
+        n2 = math.sqrt(b2x * b2x + b2y * b2y + b2z * b2z)
+        b2x, b2y, b2z = b2x / n2, b2y / n2, b2z / n2
+        b1x, b1y, b1z = b2y * b3z - b2z * b3y, b2z * b3x - b2x * b3z, b2x * b3y - b2y * b3x
+        # e_R = 0.5 vee(Rd^T R - R^T Rd); with columns d_i of Rd and c_i of R,
+        # (Rd^T R)_ij = d_i . c_j
+        d1, d2, d3 = (b1x, b1y, b1z), (b2x, b2y, b2z), (b3x, b3y, b3z)
+        c1, c2, c3 = (r00, r10, r20), (r01, r11, r21), (r02, r12, r22)
+
+        def dot(a, b):
+            return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+        e_x = 0.5 * (dot(d3, c2) - dot(c3, d2))
+        e_y = 0.5 * (dot(d1, c3) - dot(c1, d3))
+        e_z = 0.5 * (dot(d2, c1) - dot(c2, d1))
+        rate_x = -cfg.att_kp * e_x
+        rate_y = -cfg.att_kp * e_y
+        rate_z = -cfg.yaw_kp * e_z + yaw_rate * r22
+        wx, wy, wz = state.body_rate_rps.tolist()
+        jx, jy, jz = self._inertia_f
+        k = cfg.rate_kp
+        tx = jx * k * (rate_x - wx) + (wy * jz * wz - wz * jy * wy)
+        ty = jy * k * (rate_y - wy) + (wz * jx * wx - wx * jz * wz)
+        tz = jz * k * (rate_z - wz) + (wx * jy * wy - wy * jx * wx)
+
+        collective = self.vehicle.mass_kg * (fx * r02 + fy * r12 + fz * r22)
+        thrusts = self._mix @ (collective, tx, ty, tz)
+        clipped = np.clip(thrusts, self._thrust_min, self._thrust_max)
+        self.saturated = bool((clipped != thrusts).any())
+        return np.sqrt(clipped / self.vehicle.thrust_coeff)

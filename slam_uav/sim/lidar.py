@@ -1,0 +1,126 @@
+"""Planar scanning LIDAR (Hokuyo UTM-30LX-like) simulated with one pybullet ray batch per scan."""
+
+from __future__ import annotations
+
+import math
+from operator import itemgetter
+
+import numpy as np
+import pybullet as p
+
+from slam_uav.config import LidarConfig
+from slam_uav.sim.collision_groups import SENSOR_RAY_MASK
+from slam_uav.types import LidarScan
+
+MAX_RAYS_PER_BATCH = 16383
+"""pybullet 3.2.7 silently returns nothing for a batch of 16384 rays or more (DESIGN.md)."""
+
+_object_id = itemgetter(0)
+_hit_fraction = itemgetter(2)
+
+
+def beam_angles(beams: int, fov_deg: float) -> tuple[float, float]:
+    """``(angle_min_rad, angle_increment_rad)`` of a scan, counter-clockwise from sensor +x.
+
+    Beams are symmetric about +x and span the field of view end to end
+    (``increment = fov / (beams - 1)``; 270 deg with 1081 beams gives 0.25 deg). A full
+    360 deg scan would duplicate its end beam that way, so it uses ``2 pi / beams`` starting
+    at ``-pi`` instead.
+    """
+    fov = math.radians(fov_deg)
+    if fov_deg >= 360.0:
+        inc = 2.0 * math.pi / beams
+        return -math.pi, inc
+    inc = fov / (beams - 1)
+    return -0.5 * fov, inc
+
+
+class Lidar:
+    """Simulated 2D LIDAR.
+
+    Beam directions are fixed unit vectors in the sensor's x-y plane (z = 0), rotated each
+    scan by the sensor's full 3D orientation, so a tilted vehicle gets tilted beams that can
+    hit the floor or ceiling. Rays run from ``origin + range_min * dir`` to
+    ``origin + range_max * dir`` and ignore the vehicle's collision group
+    (:data:`SENSOR_RAY_MASK`). Ranges get Gaussian noise and are clipped to
+    ``[range_min, range_max]``; beams without a return are ``inf`` (noise never creates or
+    removes a return). An obstacle closer than ``range_min`` is not seen (like the real
+    scanner, which flags such beams invalid).
+
+    Args:
+        client_id: pybullet physics client.
+        cfg: scanner parameters.
+        rng: the run's generator; exactly ``cfg.beams`` normal draws are taken per scan.
+    """
+
+    def __init__(self, client_id: int, cfg: LidarConfig, rng: np.random.Generator) -> None:
+        if not 1 <= cfg.beams <= MAX_RAYS_PER_BATCH:
+            raise ValueError(
+                f"lidar beams must be in [1, {MAX_RAYS_PER_BATCH}] (one pybullet ray batch), "
+                f"got {cfg.beams}"
+            )
+        if not cfg.range_max_m > cfg.range_min_m:
+            raise ValueError(
+                f"lidar range_max_m ({cfg.range_max_m}) must exceed range_min_m ({cfg.range_min_m})"
+            )
+        self._client = int(client_id)
+        self._cfg = cfg
+        self._rng = rng
+        self.angle_min_rad, self.angle_increment_rad = beam_angles(cfg.beams, cfg.fov_deg)
+        a = self.angle_min_rad + self.angle_increment_rad * np.arange(cfg.beams)
+        self.angles_rad = a
+        self.angles_rad.setflags(write=False)
+        #: (beams, 3) unit beam directions in the sensor frame.
+        self.directions_sensor = np.column_stack((np.cos(a), np.sin(a), np.zeros_like(a)))
+        self.directions_sensor.setflags(write=False)
+        self._rmin = float(cfg.range_min_m)
+        self._rmax = float(cfg.range_max_m)
+        self._span = self._rmax - self._rmin
+        self._threads = int(cfg.ray_threads)
+
+    @property
+    def config(self) -> LidarConfig:
+        return self._cfg
+
+    def cast(self, origin_world: np.ndarray, rotation_world_from_sensor: np.ndarray) -> np.ndarray:
+        """Noise-free ranges, m, for a sensor at ``origin_world`` (3,) with orientation
+        ``rotation_world_from_sensor`` (3x3); ``inf`` where nothing is within range."""
+        o = np.asarray(origin_world, dtype=float).reshape(3)
+        rot = np.asarray(rotation_world_from_sensor, dtype=float).reshape(3, 3)
+        d = self.directions_sensor @ rot.T  # (beams, 3) in the world frame
+        res = p.rayTestBatch(
+            o + self._rmin * d,
+            o + self._rmax * d,
+            numThreads=self._threads,
+            collisionFilterMask=SENSOR_RAY_MASK,
+            physicsClientId=self._client,
+        )
+        n = self._cfg.beams
+        if len(res) != n:  # pybullet returns an empty tuple when a batch is too large
+            raise RuntimeError(f"rayTestBatch returned {len(res)} results for {n} rays")
+        hit = np.fromiter(map(_object_id, res), dtype=np.int64, count=n) >= 0
+        frac = np.fromiter(map(_hit_fraction, res), dtype=np.float64, count=n)
+        r = self._rmin + frac * self._span
+        r[~hit] = np.inf
+        return r
+
+    def scan(
+        self, t: float, origin_world: np.ndarray, rotation_world_from_sensor: np.ndarray
+    ) -> LidarScan:
+        """One scan at time ``t`` (s) from ``origin_world`` (3,), m, with the sensor's
+        orientation ``rotation_world_from_sensor`` (3x3, columns are the sensor axes in the
+        world frame). The returned ``ranges_m`` array is read-only."""
+        r = self.cast(origin_world, rotation_world_from_sensor)
+        noise = self._rng.standard_normal(self._cfg.beams)  # always drawn: fixed draw count
+        hit = np.isfinite(r)
+        r[hit] += self._cfg.range_noise_std_m * noise[hit]
+        np.clip(r, self._rmin, self._rmax, out=r, where=hit)
+        r.setflags(write=False)
+        return LidarScan(
+            t=float(t),
+            ranges_m=r,
+            angle_min_rad=self.angle_min_rad,
+            angle_increment_rad=self.angle_increment_rad,
+            range_min_m=self._rmin,
+            range_max_m=self._rmax,
+        )

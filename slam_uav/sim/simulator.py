@@ -1,0 +1,170 @@
+"""The stepping loop: one pybullet client with a world, the quadrotor and its sensors.
+
+:meth:`Simulator.step` applies the rotor forces, advances physics by one step and returns the
+sensor messages that fell due on that step (each sensor at its own rate on the one physics
+clock) together with the true state, which the mission hands only to evaluation and the
+recording. All randomness comes from one generator seeded by the run's seed: each sensor gets
+its own child stream (``Generator.spawn``), so adding a sensor does not reshuffle the others.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from slam_uav.config import Config
+from slam_uav.errors import UserError
+from slam_uav.sim.imu import Imu
+from slam_uav.sim.lidar import Lidar
+from slam_uav.sim.quadrotor import Quadrotor, quat_to_matrix
+from slam_uav.sim.rate import RateTimer
+from slam_uav.sim.sonar import Sonar
+from slam_uav.sim.uwb import UwbRadio
+from slam_uav.sim.world import load_world
+from slam_uav.sim.world_spec import WorldSpec, worlds_dir
+from slam_uav.types import Altitude, GroundTruth, ImuSample, LidarScan, UwbEpoch
+
+
+@dataclass(frozen=True, slots=True)
+class StepOutput:
+    """What one physics step produced. ``truth`` and ``contacts`` are for evaluation only."""
+
+    step: int
+    t: float
+    truth: GroundTruth
+    rotation: np.ndarray  # world from body, from the true attitude
+    scan: LidarScan | None
+    uwb: UwbEpoch | None
+    altitude: Altitude | None
+    imu: ImuSample | None
+    contacts: frozenset[str]  # names of the world links touched at the end of this step
+    lidar_origin_m: np.ndarray | None = None
+    uwb_tag_m: np.ndarray | None = None
+
+
+class Simulator:
+    """Owns the pybullet client; use as a context manager or call :meth:`close`."""
+
+    def __init__(self, spec: WorldSpec, cfg: Config, start_index: int, seed: int) -> None:
+        if not 0 <= start_index < len(spec.starts):
+            raise UserError(
+                f"start {start_index} out of range: world '{spec.name}' has starts "
+                f"0..{len(spec.starts) - 1}"
+            )
+        self.spec = spec
+        self.cfg = cfg
+        self.dt = 1.0 / cfg.physics.rate_hz
+        self.client = p.connect(p.DIRECT)
+        try:
+            self._setup(start_index, seed)
+        except BaseException:
+            p.disconnect(self.client)
+            raise
+
+    def _setup(self, start_index: int, seed: int) -> None:
+        cfg, cid = self.cfg, self.client
+        p.setGravity(0.0, 0.0, -cfg.physics.gravity_mps2, physicsClientId=cid)
+        p.setTimeStep(self.dt, physicsClientId=cid)
+        p.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=cid)
+        self.world = load_world(cid, self.spec)
+        start = self.spec.starts[start_index]
+        yaw = math.radians(start.yaw_deg)
+        self.quad = Quadrotor(
+            cid, worlds_dir() / cfg.quadrotor.urdf, cfg.quadrotor, cfg.physics.rate_hz,
+            (start.x, start.y, 1.0), yaw,
+        )
+        # rest on the legs: lower the body until its lowest collision point touches the floor
+        # (before the first step; after it the vehicle only moves by forces)
+        lowest = p.getAABB(self.quad.body_id, -1, physicsClientId=cid)[0][2]
+        for link in self.quad.link_index.values():
+            lowest = min(lowest, p.getAABB(self.quad.body_id, link, physicsClientId=cid)[0][2])
+        z0 = 1.0 - lowest + 1e-3
+        p.resetBasePositionAndOrientation(
+            self.quad.body_id, (start.x, start.y, z0), p.getQuaternionFromEuler((0, 0, yaw)),
+            physicsClientId=cid,
+        )
+        rng = np.random.default_rng(seed)
+        lidar_rng, uwb_rng, sonar_rng, imu_rng = rng.spawn(4)
+        hz = cfg.physics.rate_hz
+        self.lidar = Lidar(cid, cfg.lidar, lidar_rng)
+        anchors = self.spec.anchors
+        self.uwb = UwbRadio(
+            cid, cfg.uwb, [a.id for a in anchors],
+            np.array([a.position for a in anchors], dtype=float), uwb_rng,
+        )
+        self.sonar = Sonar(cid, cfg.sonar, sonar_rng)
+        self.imu = Imu(cfg.imu, imu_rng, cfg.physics.gravity_mps2, hz)
+        self.timers = {
+            "lidar": RateTimer(cfg.lidar.rate_hz, hz),
+            "uwb": RateTimer(cfg.uwb.rate_hz, hz),
+            "sonar": RateTimer(cfg.sonar.rate_hz, hz),
+            "imu": RateTimer(cfg.imu.rate_hz, hz),
+        }
+        self._lidar_offset = self.quad.lidar_offset_m
+        self._sonar_offset = self.quad.sonar_offset_m
+        self._tag_offset = self.quad.uwb_tag_offset_m
+        self._link_names = {v: k for k, v in self.world.link_index_by_name.items()}
+        self.step_index = 0
+        self.t = 0.0
+        self._state = self.quad.read_state(0.0)
+        self._rotation = quat_to_matrix(self._state.quaternion_xyzw)
+
+    @property
+    def state(self) -> GroundTruth:
+        return self._state
+
+    @property
+    def rotation(self) -> np.ndarray:
+        return self._rotation
+
+    def command_rotor_speeds(self, omega_rads: np.ndarray) -> None:
+        self.quad.command_rotor_speeds(omega_rads)
+
+    def step(self) -> StepOutput:
+        """Advance one physics step and sample every sensor that is due."""
+        cid = self.client
+        before = self._state
+        self.quad.apply_forces(before, self._rotation)
+        p.stepSimulation(physicsClientId=cid)
+        self.step_index += 1
+        k = self.step_index
+        self.t = t = k * self.dt
+        state = self._state = self.quad.read_state(t)
+        rot = self._rotation = quat_to_matrix(state.quaternion_xyzw)
+        pos = state.position_m
+
+        scan = uwb = altitude = imu = None
+        lidar_origin = tag = None
+        timers = self.timers
+        if timers["imu"].due(k):
+            accel = (state.velocity_mps - before.velocity_mps) / self.dt
+            imu = self.imu.sample(t, rot, accel, state.angular_velocity_rps)
+        if timers["sonar"].due(k):
+            altitude = self.sonar.measure(t, pos + rot @ self._sonar_offset, rot)
+        if timers["lidar"].due(k):
+            lidar_origin = pos + rot @ self._lidar_offset
+            scan = self.lidar.scan(t, lidar_origin, rot)
+        if timers["uwb"].due(k):
+            tag = pos + rot @ self._tag_offset
+            uwb = self.uwb.measure(t, tag)
+
+        contacts = p.getContactPoints(bodyA=self.quad.body_id, physicsClientId=cid)
+        touched = frozenset(self._link_names.get(c[4], f"body{c[2]}") for c in contacts)
+        return StepOutput(
+            step=k, t=t, truth=state, rotation=rot, scan=scan, uwb=uwb, altitude=altitude,
+            imu=imu, contacts=touched, lidar_origin_m=lidar_origin, uwb_tag_m=tag,
+        )
+
+    def close(self) -> None:
+        if self.client is not None and p.isConnected(self.client):
+            p.disconnect(self.client)
+        self.client = None
+
+    def __enter__(self) -> Simulator:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,1 @@
+"""Estimation: KISS-ICP odometry, the GTSAM factor graph, loop closure, mapping into the grid."""

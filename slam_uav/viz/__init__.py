@@ -1,0 +1,1 @@
+"""Recording to rerun and matplotlib figures (the only package that imports rerun)."""

@@ -1,0 +1,542 @@
+"""Mission recording: :class:`NullRecorder` (does nothing) and :class:`RerunRecorder` (.rrd file).
+
+Stages never import rerun; they receive a recorder and call its ``log_*`` methods. Every
+time-stamped call takes ``t`` (simulation seconds, timeline ``sim_time``, a duration) and
+``frame`` (an integer step counter, timeline ``frame``, a sequence). Positions are metres in
+the world frame (REP-103: x forward, y left, z up), quaternions are ``(x, y, z, w)``
+body-to-world.
+
+Entity paths (DESIGN.md "Rerun recording")::
+
+    world                       view coordinates RIGHT_HAND_Z_UP (static)
+    world/walls                 Boxes3D, walls (static)
+    world/obstacles/boxes       Boxes3D, box obstacles coloured by kind (static)
+    world/obstacles/cylinders   Cylinders3D, e.g. persons (static)
+    world/anchors               Points3D labelled with anchor ids (static)
+    world/map/footprints        LineStrips3D, outline of every solid at floor level (static)
+    world/map/occupancy         GridMap, ROS occupancy values (-1, 0..100)
+    world/truth/uav             Transform3D of the true vehicle; ./body the airframe (static)
+    world/truth/path            LineStrips3D
+    world/est/uav               Transform3D of the estimate; ./body the airframe (static)
+    world/est/uav/lidar         Transform3D of the mount (static) + Points3D in the sensor frame
+    world/est/path              LineStrips3D
+    world/uwb/ranges            LineStrips3D tag -> anchors, green LOS, red NLOS
+    world/nav/frontiers|path|goal  Points3D / LineStrips3D / Points3D at ``nav_z_m``
+    metrics/<name>              Scalars
+"""
+
+from __future__ import annotations
+
+import os
+import uuid
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from types import TracebackType
+from typing import Any, Self
+
+import numpy as np
+import rerun as rr
+
+from slam_uav.io.atomic import commit, remove_quietly, temp_path_for
+from slam_uav.viz.blueprint import default_blueprint
+
+# RGBA colours.
+KIND_COLORS: dict[str, tuple[int, int, int, int]] = {
+    "wall": (170, 170, 175, 255),
+    "person": (230, 140, 60, 255),
+    "cube": (70, 130, 220, 255),
+    "barrier": (230, 200, 40, 255),
+    "obstacle": (150, 100, 70, 255),
+}
+LOS_COLOR = np.array([40, 200, 60, 255], dtype=np.uint8)
+NLOS_COLOR = np.array([230, 40, 40, 255], dtype=np.uint8)
+TRUTH_COLOR = (40, 200, 60, 255)
+EST_COLOR = (60, 140, 255, 255)
+ANCHOR_COLOR = (255, 0, 200, 255)
+LIDAR_COLOR = (255, 210, 0, 255)
+FRONTIER_COLOR = (0, 220, 220, 255)
+NAV_PATH_COLOR = (255, 120, 0, 255)
+GOAL_COLOR = (255, 0, 0, 255)
+
+_CIRCLE_SEGMENTS = 24
+
+
+def solid_kind(name: str) -> str:
+    """The kind of a world solid from its name prefix: wall, person, cube, barrier or obstacle."""
+    lower = name.lower()
+    for kind in ("wall", "person", "cube", "barrier"):
+        if lower.startswith(kind):
+            return kind
+    return "obstacle"
+
+
+class NullRecorder:
+    """The recorder interface; every method does nothing (recording off).
+
+    :class:`RerunRecorder` overrides each method. Arrays may be any array-like; they are not
+    modified and not kept after the call returns.
+    """
+
+    enabled: bool = False
+
+    def log_world(self, solids: Iterable[Any], anchors: Any) -> None:
+        """Log the static world (walls, obstacles, anchors, floor-plan footprints).
+
+        ``solids`` are duck-typed: boxes have ``name, center (3,) m, half_extents (3,) m,
+        yaw_rad``; cylinders have ``name, center (3,) m, radius m, height m`` (axis along z).
+        The kind (colour) comes from the name prefix, see :func:`solid_kind`. ``anchors`` is a
+        ``(K, 3)`` array of world positions (labelled by index) or objects with ``position_m``
+        (or ``position``) and ``anchor_id`` (or ``id``).
+        """
+
+    def set_lidar_mount(self, translation_m: Sequence[float]) -> None:
+        """Place the lidar frame at ``translation_m`` (3,) in the body frame (static)."""
+
+    def log_truth_pose(
+        self, t: float, frame: int, position_m: np.ndarray, quaternion_xyzw: np.ndarray
+    ) -> None:
+        """True vehicle pose: position (3,) m, world frame; quaternion (4,) body-to-world."""
+
+    def log_truth_path(self, t: float, points_m: np.ndarray, frame: int | None = None) -> None:
+        """True path so far, ``(N, 3)`` m; log it at a low rate (it grows).
+
+        Without ``frame`` the entry carries the last frame index set on this recorder.
+        """
+
+    def log_est_pose(
+        self, t: float, frame: int, position_m: np.ndarray, quaternion_xyzw: np.ndarray
+    ) -> None:
+        """Estimated vehicle pose (same units and frames as :meth:`log_truth_pose`)."""
+
+    def log_est_path(self, t: float, points_m: np.ndarray, frame: int | None = None) -> None:
+        """Estimated path so far, ``(N, 3)`` m (see :meth:`log_truth_path`)."""
+
+    def log_scan(self, t: float, frame: int, points_sensor_m: np.ndarray) -> None:
+        """Lidar returns, ``(N, 3)`` m in the sensor frame (shown under the estimated pose)."""
+
+    def log_uwb(
+        self,
+        t: float,
+        frame: int,
+        tag_position_m: np.ndarray,
+        anchor_positions_m: np.ndarray,
+        los: np.ndarray,
+    ) -> None:
+        """One ranging round: lines from the tag (3,) m to each anchor (K, 3) m, world frame.
+
+        ``los`` (K,) bool colours a line green (line of sight) or red (not).
+        """
+
+    def log_scalars(self, t: float, frame: int, values: Mapping[str, float]) -> None:
+        """One sample per named series, e.g. ``{"altitude_m": 1.2, "speed_mps": 0.4}``."""
+
+    def log_occupancy(
+        self,
+        t: float,
+        frame: int,
+        grid_values: np.ndarray,
+        origin_xy_m: Sequence[float],
+        resolution_m: float,
+    ) -> None:
+        """Occupancy grid, ROS ``nav_msgs/OccupancyGrid`` layout and values.
+
+        ``grid_values[iy, ix]`` int8: -1 unknown, 0 free .. 100 occupied; row 0 is the row at
+        ``origin_xy_m[1]`` and ``origin_xy_m`` is the world position of cell (0, 0)'s outer
+        corner, m; ``resolution_m`` the cell side, m. Log it at a low rate (it is big).
+        """
+
+    def log_nav(
+        self,
+        t: float,
+        frame: int,
+        frontiers_xy_m: np.ndarray | None = None,
+        path_xy_m: np.ndarray | None = None,
+        goal_xy_m: np.ndarray | None = None,
+    ) -> None:
+        """Planner state in the world plane: frontiers (N, 2), path (M, 2), goal (2,), m.
+
+        ``None`` clears that entity (nothing current), so a stale goal does not linger.
+        """
+
+    def close(self) -> None:
+        """Finish the recording (idempotent)."""
+
+    def abort(self) -> None:
+        """Drop the recording without producing the output file (idempotent)."""
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
+
+
+Recorder = NullRecorder
+"""The type stages annotate with: any recorder is a :class:`NullRecorder` subclass."""
+
+
+class _Closed:
+    """Stands in for the stream after close: any use is a bug, say so clearly."""
+
+    def __getattr__(self, name: str) -> Any:
+        raise RuntimeError("the recorder is closed")
+
+
+class RerunRecorder(NullRecorder):
+    """Write a mission to an .rrd file through its own ``rr.RecordingStream``.
+
+    No global rerun state is touched, so several recorders can coexist in one process. Data
+    goes to a temporary file next to ``path``; :meth:`close` flushes it and renames it onto
+    ``path``, so a run that crashes or aborts never leaves a partial file at ``path``. As a
+    context manager it closes on success and aborts on an exception.
+    """
+
+    enabled = True
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        application_id: str = "slam_uav",
+        recording_id: str | None = None,
+        *,
+        arm_length_m: float = 0.12,
+        nav_z_m: float = 0.05,
+    ) -> None:
+        """Open the recording; ``arm_length_m`` sizes the airframe marker (centre to rotor).
+
+        ``recording_id`` defaults to a random UUID; pass a stable one (e.g. world-nav-seed) to
+        let the viewer treat reruns of one mission as the same recording.
+        """
+        self.path = Path(path)
+        self._nav_z = float(nav_z_m)
+        self._tmp = temp_path_for(self.path)
+        self._rec: Any = rr.RecordingStream(
+            application_id, recording_id=recording_id or str(uuid.uuid4())
+        )
+        try:
+            self._rec.save(self._tmp, default_blueprint=default_blueprint())
+        except BaseException:
+            remove_quietly(self._tmp)
+            raise
+        self._rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        self._log_airframe("world/truth/uav/body", arm_length_m, TRUTH_COLOR)
+        self._log_airframe("world/est/uav/body", arm_length_m, EST_COLOR)
+        self._metric_paths: dict[str, str] = {}
+
+    # -- static scene -------------------------------------------------------------------------
+
+    def log_world(self, solids: Iterable[Any], anchors: Any) -> None:
+        solids = list(solids or [])
+        boxes = [s for s in solids if hasattr(s, "half_extents")]
+        cylinders = [s for s in solids if hasattr(s, "radius") and not hasattr(s, "half_extents")]
+        walls = [b for b in boxes if solid_kind(b.name) == "wall"]
+        others = [b for b in boxes if solid_kind(b.name) != "wall"]
+        self._log_boxes("world/walls", walls, rr.components.FillMode.TransparentFillMajorWireframe)
+        self._log_boxes("world/obstacles/boxes", others, rr.components.FillMode.Solid)
+        self._log_cylinders("world/obstacles/cylinders", cylinders)
+        self._log_footprints(boxes, cylinders)
+        self._log_anchors(anchors)
+        bounds = _bounds_xy(boxes, cylinders)
+        if bounds is not None:
+            self._rec.send_blueprint(default_blueprint(bounds))
+
+    def set_lidar_mount(self, translation_m: Sequence[float]) -> None:
+        self._rec.log(
+            "world/est/uav/lidar",
+            rr.Transform3D(translation=np.asarray(translation_m, dtype=float)),
+            static=True,
+        )
+
+    # -- per frame ----------------------------------------------------------------------------
+
+    def log_truth_pose(
+        self, t: float, frame: int, position_m: np.ndarray, quaternion_xyzw: np.ndarray
+    ) -> None:
+        self._stamp(t, frame)
+        self._log_pose("world/truth/uav", position_m, quaternion_xyzw)
+
+    def log_truth_path(self, t: float, points_m: np.ndarray, frame: int | None = None) -> None:
+        self._stamp(t, frame)
+        self._rec.log("world/truth/path", _path_strip(points_m, TRUTH_COLOR))
+
+    def log_est_pose(
+        self, t: float, frame: int, position_m: np.ndarray, quaternion_xyzw: np.ndarray
+    ) -> None:
+        self._stamp(t, frame)
+        self._log_pose("world/est/uav", position_m, quaternion_xyzw)
+
+    def log_est_path(self, t: float, points_m: np.ndarray, frame: int | None = None) -> None:
+        self._stamp(t, frame)
+        self._rec.log("world/est/path", _path_strip(points_m, EST_COLOR))
+
+    def log_scan(self, t: float, frame: int, points_sensor_m: np.ndarray) -> None:
+        self._stamp(t, frame)
+        pts = np.asarray(points_sensor_m, dtype=np.float32).reshape(-1, 3)
+        self._rec.log("world/est/uav/lidar", rr.Points3D(pts, radii=0.025, colors=LIDAR_COLOR))
+
+    def log_uwb(
+        self,
+        t: float,
+        frame: int,
+        tag_position_m: np.ndarray,
+        anchor_positions_m: np.ndarray,
+        los: np.ndarray,
+    ) -> None:
+        self._stamp(t, frame)
+        anchors = np.asarray(anchor_positions_m, dtype=np.float32).reshape(-1, 3)
+        tag = np.broadcast_to(np.asarray(tag_position_m, dtype=np.float32), anchors.shape)
+        strips = np.stack((tag, anchors), axis=1)  # (K, 2, 3)
+        colors = np.where(np.asarray(los, dtype=bool).reshape(-1, 1), LOS_COLOR, NLOS_COLOR)
+        self._rec.log("world/uwb/ranges", rr.LineStrips3D(strips, colors=colors, radii=0.01))
+
+    def log_scalars(self, t: float, frame: int, values: Mapping[str, float]) -> None:
+        self._stamp(t, frame)
+        for name, value in values.items():
+            self._rec.log(self._metric_path(name), rr.Scalars(float(value)))
+
+    def log_occupancy(
+        self,
+        t: float,
+        frame: int,
+        grid_values: np.ndarray,
+        origin_xy_m: Sequence[float],
+        resolution_m: float,
+    ) -> None:
+        self._stamp(t, frame)
+        grid = np.ascontiguousarray(grid_values, dtype=np.int8)
+        height, width = grid.shape
+        self._rec.log(
+            "world/map/occupancy",
+            rr.GridMap(
+                data=grid.tobytes(),  # -1 reads as 255, which the Rviz map colormap shows grey
+                format=rr.components.ImageFormat(
+                    width=width, height=height, color_model="L", channel_datatype="U8"
+                ),
+                cell_size=float(resolution_m),
+                translation=[float(origin_xy_m[0]), float(origin_xy_m[1]), 0.0],
+                colormap=rr.components.Colormap.RvizMap,
+            ),
+        )
+
+    def log_nav(
+        self,
+        t: float,
+        frame: int,
+        frontiers_xy_m: np.ndarray | None = None,
+        path_xy_m: np.ndarray | None = None,
+        goal_xy_m: np.ndarray | None = None,
+    ) -> None:
+        self._stamp(t, frame)
+        z = self._nav_z
+        if frontiers_xy_m is None:
+            self._rec.log("world/nav/frontiers", rr.Clear(recursive=False))
+        else:
+            pts = _lift(frontiers_xy_m, z)
+            self._rec.log(
+                "world/nav/frontiers", rr.Points3D(pts, radii=0.05, colors=FRONTIER_COLOR)
+            )
+        if path_xy_m is None:
+            self._rec.log("world/nav/path", rr.Clear(recursive=False))
+        else:
+            self._rec.log("world/nav/path", _path_strip(_lift(path_xy_m, z), NAV_PATH_COLOR))
+        if goal_xy_m is None:
+            self._rec.log("world/nav/goal", rr.Clear(recursive=False))
+        else:
+            goal = _lift(goal_xy_m, z)
+            self._rec.log("world/nav/goal", rr.Points3D(goal, radii=0.15, colors=GOAL_COLOR))
+
+    # -- lifecycle ----------------------------------------------------------------------------
+
+    def close(self) -> None:
+        """Flush, write the file footer and rename the temporary file onto ``path``."""
+        if isinstance(self._rec, _Closed):
+            return
+        rec, self._rec = self._rec, _Closed()
+        rec.flush()
+        rec.disconnect()  # closes the file sink (writes the footer)
+        commit(self._tmp, self.path)
+
+    def abort(self) -> None:
+        """Stop recording and delete the temporary file; ``path`` is not touched."""
+        if isinstance(self._rec, _Closed):
+            return
+        rec, self._rec = self._rec, _Closed()
+        rec.disconnect()
+        remove_quietly(self._tmp)
+
+    # -- helpers ------------------------------------------------------------------------------
+
+    def _stamp(self, t: float, frame: int | None) -> None:
+        self._rec.set_time("sim_time", duration=float(t))
+        if frame is not None:
+            self._rec.set_time("frame", sequence=int(frame))
+
+    def _log_pose(self, entity: str, position_m: np.ndarray, quaternion_xyzw: np.ndarray) -> None:
+        self._rec.log(
+            entity,
+            rr.Transform3D(
+                translation=np.asarray(position_m, dtype=np.float32),
+                quaternion=np.asarray(quaternion_xyzw, dtype=np.float32),
+            ),
+        )
+
+    def _metric_path(self, name: str) -> str:
+        path = self._metric_paths.get(name)
+        if path is None:
+            path = self._metric_paths[name] = f"metrics/{name}"
+        return path
+
+    def _log_airframe(self, entity: str, arm_m: float, color: tuple[int, ...]) -> None:
+        """An X airframe (two crossed arms) and a red nose on +x, in the body frame (static)."""
+        self._rec.log(
+            entity,
+            rr.Boxes3D(
+                centers=[[0, 0, 0], [0, 0, 0], [arm_m * 0.6, 0, 0]],
+                half_sizes=[[arm_m, 0.01, 0.01], [arm_m, 0.01, 0.01], [0.03, 0.02, 0.015]],
+                quaternions=_yaw_quaternions(np.array([np.pi / 4, -np.pi / 4, 0.0])),
+                colors=[color, color, (230, 30, 30, 255)],
+                fill_mode=rr.components.FillMode.Solid,
+            ),
+            static=True,
+        )
+
+    def _log_boxes(self, entity: str, boxes: list[Any], fill_mode: Any) -> None:
+        if not boxes:
+            return
+        yaw = np.array([float(getattr(b, "yaw_rad", 0.0) or 0.0) for b in boxes])
+        self._rec.log(
+            entity,
+            rr.Boxes3D(
+                centers=np.array([b.center for b in boxes], dtype=float),
+                half_sizes=np.array([b.half_extents for b in boxes], dtype=float),
+                quaternions=_yaw_quaternions(yaw),
+                colors=[KIND_COLORS[solid_kind(b.name)] for b in boxes],
+                labels=None if entity == "world/walls" else [b.name for b in boxes],
+                show_labels=False,
+                fill_mode=fill_mode,
+            ),
+            static=True,
+        )
+
+    def _log_cylinders(self, entity: str, cylinders: list[Any]) -> None:
+        if not cylinders:
+            return
+        self._rec.log(
+            entity,
+            rr.Cylinders3D(
+                centers=np.array([c.center for c in cylinders], dtype=float),
+                radii=[float(c.radius) for c in cylinders],
+                lengths=[float(c.height) for c in cylinders],
+                colors=[KIND_COLORS[solid_kind(c.name)] for c in cylinders],
+                labels=[c.name for c in cylinders],
+                show_labels=False,
+                fill_mode=rr.components.FillMode.Solid,
+            ),
+            static=True,
+        )
+
+    def _log_footprints(self, boxes: list[Any], cylinders: list[Any]) -> None:
+        strips = [_box_outline(b) for b in boxes] + [_circle_outline(c) for c in cylinders]
+        if not strips:
+            return
+        colors = [KIND_COLORS[solid_kind(s.name)] for s in [*boxes, *cylinders]]
+        self._rec.log(
+            "world/map/footprints",
+            rr.LineStrips3D(strips, colors=colors, radii=0.015),
+            static=True,
+        )
+
+    def _log_anchors(self, anchors: Any) -> None:
+        positions, labels = _anchor_table(anchors)
+        if positions.size == 0:
+            return
+        self._rec.log(
+            "world/anchors",
+            rr.Points3D(positions, radii=0.1, colors=ANCHOR_COLOR, labels=labels),
+            static=True,
+        )
+
+
+# -- pure helpers (numpy only) -----------------------------------------------------------------
+
+
+def _yaw_quaternions(yaw_rad: np.ndarray) -> np.ndarray:
+    """``(N, 4)`` xyzw quaternions for rotations by ``yaw_rad`` (N,) about +z."""
+    half = 0.5 * np.asarray(yaw_rad, dtype=float)
+    zeros = np.zeros_like(half)
+    return np.column_stack((zeros, zeros, np.sin(half), np.cos(half)))
+
+
+def _lift(xy: np.ndarray, z: float) -> np.ndarray:
+    """``(N, 2)`` (or ``(2,)``) plane points to ``(N, 3)`` at height ``z``, float32."""
+    xy = np.asarray(xy, dtype=np.float32).reshape(-1, 2)
+    return np.column_stack((xy, np.full(len(xy), z, dtype=np.float32)))
+
+
+def _path_strip(points_m: np.ndarray, color: tuple[int, ...]) -> rr.LineStrips3D:
+    pts = np.asarray(points_m, dtype=np.float32).reshape(-1, 3)
+    return rr.LineStrips3D([pts], colors=color, radii=0.02)
+
+
+def _box_outline(box: Any) -> np.ndarray:
+    """Closed ``(5, 3)`` outline of a yawed box's footprint at floor level (z = 0.01 m)."""
+    hx, hy = float(box.half_extents[0]), float(box.half_extents[1])
+    corners = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy], [hx, hy]])
+    yaw = float(getattr(box, "yaw_rad", 0.0) or 0.0)
+    c, s = np.cos(yaw), np.sin(yaw)
+    xy = corners @ np.array([[c, s], [-s, c]]) + np.asarray(box.center, dtype=float)[:2]
+    return np.column_stack((xy, np.full(len(xy), 0.01)))
+
+
+def _circle_outline(cyl: Any) -> np.ndarray:
+    """Closed polygon approximating a cylinder's footprint at floor level (z = 0.01 m)."""
+    a = np.linspace(0.0, 2.0 * np.pi, _CIRCLE_SEGMENTS + 1)
+    r = float(cyl.radius)
+    cx, cy = (float(v) for v in np.asarray(cyl.center, dtype=float)[:2])
+    return np.column_stack((cx + r * np.cos(a), cy + r * np.sin(a), np.full(a.size, 0.01)))
+
+
+def _bounds_xy(boxes: list[Any], cylinders: list[Any]) -> np.ndarray | None:
+    """``[[xmin, ymin], [xmax, ymax]]`` over all footprints, m, or ``None`` for an empty world."""
+    outlines = [_box_outline(b) for b in boxes] + [_circle_outline(c) for c in cylinders]
+    if not outlines:
+        return None
+    xy = np.concatenate(outlines)[:, :2]
+    return np.array([xy.min(axis=0), xy.max(axis=0)])
+
+
+def _anchor_table(anchors: Any) -> tuple[np.ndarray, list[str]]:
+    """Anchor positions ``(K, 3)`` m and their labels from an array or anchor objects."""
+    if anchors is None:
+        return np.empty((0, 3)), []
+    items = list(anchors)
+    if not items:
+        return np.empty((0, 3)), []
+    if all(isinstance(a, Sequence | np.ndarray) for a in items):
+        positions = np.asarray(items, dtype=float).reshape(-1, 3)
+        return positions, [str(i) for i in range(len(positions))]
+    positions = np.array([_anchor_position(a) for a in items], dtype=float).reshape(-1, 3)
+    labels = [str(_anchor_id(a, i)) for i, a in enumerate(items)]
+    return positions, labels
+
+
+def _anchor_position(anchor: Any) -> Any:
+    for name in ("position_m", "position"):
+        if hasattr(anchor, name):
+            return getattr(anchor, name)
+    raise TypeError(f"anchor {anchor!r} has no position_m or position")
+
+
+def _anchor_id(anchor: Any, index: int) -> Any:
+    for name in ("anchor_id", "id"):
+        if hasattr(anchor, name):
+            return getattr(anchor, name)
+    return index

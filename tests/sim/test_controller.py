@@ -1,0 +1,103 @@
+"""Flight controller on the real pybullet vehicle: hover, position step, rotor limits.
+
+The vehicle is the generated quadrotor URDF over a floor box; the controller gets the true
+state here (the mission gives it sonar altitude and IMU rates) so the test isolates the loops.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pybullet as p
+import pytest
+
+from slam_uav.config import Config
+from slam_uav.sim.controller import FlightController, FlightState
+from slam_uav.sim.quadrotor import Quadrotor, quat_to_matrix
+from slam_uav.sim.world_spec import worlds_dir
+from slam_uav.types import PositionCommand, VelocityCommand
+
+HZ = 240
+
+
+@pytest.fixture()
+def vehicle():
+    cfg = Config()
+    cid = p.connect(p.DIRECT)
+    p.setGravity(0, 0, -cfg.physics.gravity_mps2, physicsClientId=cid)
+    p.setTimeStep(1 / HZ, physicsClientId=cid)
+    floor = p.createCollisionShape(p.GEOM_BOX, halfExtents=[30, 30, 0.05], physicsClientId=cid)
+    p.createMultiBody(0, floor, basePosition=[0, 0, -0.05], physicsClientId=cid)
+    quad = Quadrotor(cid, worlds_dir() / cfg.quadrotor.urdf, cfg.quadrotor, HZ, (0, 0, 1.0), 0.4)
+    ctrl = FlightController(cfg.controller, quad.params, cfg.physics.gravity_mps2)
+    yield cid, quad, ctrl
+    p.disconnect(cid)
+
+
+def fly(cid, quad, ctrl, setpoint_at, seconds):
+    """Run the closed loop; returns (t, position (N,3), yaw (N,), rotor commands (N,4))."""
+    ts, xyz, yaw, cmds = [], [], [], []
+    for k in range(int(seconds * HZ)):
+        t = k / HZ
+        s = quad.read_state(t)
+        rot = quat_to_matrix(s.quaternion_xyzw)
+        fs = FlightState(s.position_m, s.velocity_mps, rot, rot.T @ s.angular_velocity_rps)
+        omega = ctrl.update(setpoint_at(t), fs, 1 / HZ)
+        quad.command_rotor_speeds(omega)
+        quad.apply_forces(s, rot)
+        p.stepSimulation(physicsClientId=cid)
+        ts.append(t)
+        xyz.append(s.position_m)
+        yaw.append(np.arctan2(rot[1, 0], rot[0, 0]))
+        cmds.append(omega)
+    return np.array(ts), np.array(xyz), np.array(yaw), np.array(cmds)
+
+
+def test_hover_holds_within_2cm(vehicle):
+    cid, quad, ctrl = vehicle
+    t, xyz, _, cmds = fly(cid, quad, ctrl, lambda t: PositionCommand(0.0, 0.0, 1.0), 8.0)
+    steady = t > 3.0
+    err = np.linalg.norm(xyz[steady] - [0.0, 0.0, 1.0], axis=1)
+    assert err.max() < 0.02
+    hover_w = np.sqrt(quad.params.mass_kg * 9.81 / 4 / quad.params.thrust_coeff)
+    assert np.allclose(cmds[-1], hover_w, rtol=0.05)
+
+
+def test_position_step_settles_in_3s_without_overshoot(vehicle):
+    cid, quad, ctrl = vehicle
+    fly(cid, quad, ctrl, lambda t: PositionCommand(0.0, 0.0, 1.0), 4.0)
+    t, xyz, _, _ = fly(cid, quad, ctrl, lambda t: PositionCommand(2.0, 0.0, 1.0), 6.0)
+    x = xyz[:, 0]
+    overshoot = (x.max() - 2.0) / 2.0
+    assert overshoot < 0.10
+    outside = np.nonzero(np.abs(x - 2.0) > 0.05 * 2.0)[0]
+    settle_time = t[outside[-1] + 1] if len(outside) else 0.0
+    assert settle_time < 3.0
+    assert np.abs(xyz[:, 2] - 1.0).max() < 0.05  # altitude held during the manoeuvre
+    assert abs(xyz[-1, 1]) < 0.02
+
+
+def test_rotor_commands_stay_within_limits(vehicle):
+    cid, quad, ctrl = vehicle
+    prm = quad.params
+
+    def aggressive(t):
+        return PositionCommand(8.0 * np.sign(np.sin(t)), 3.0, 1.5 if t % 4 < 2 else 0.7)
+
+    _, xyz, _, cmds = fly(cid, quad, ctrl, aggressive, 8.0)
+    assert cmds.min() >= prm.rotor_speed_min_rads - 1e-9
+    assert cmds.max() <= prm.rotor_speed_max_rads + 1e-9
+    assert xyz[:, 2].min() > 0.3  # still flying
+
+
+def test_velocity_command_body_frame_and_yaw_rate(vehicle):
+    cid, quad, ctrl = vehicle
+    fly(cid, quad, ctrl, lambda t: PositionCommand(0.0, 0.0, 1.0, 0.0), 4.0)
+    # 0.5 m/s forward in the body frame at heading 0 moves along world +x
+    _, xyz, _, _ = fly(cid, quad, ctrl, lambda t: VelocityCommand(0.5, 0.0, 1.0, 0.0, "body"), 4.0)
+    vx = np.diff(xyz[-HZ:, 0]).mean() * HZ
+    assert vx == pytest.approx(0.5, abs=0.05)
+    assert abs(np.diff(xyz[-HZ:, 1]).mean() * HZ) < 0.05
+    # a yaw rate command turns the vehicle counter-clockwise at about that rate
+    _, _, yaw, _ = fly(cid, quad, ctrl, lambda t: VelocityCommand(0.0, 0.0, 1.0, 0.5), 3.0)
+    rate = np.diff(np.unwrap(yaw[-HZ:])).mean() * HZ
+    assert rate == pytest.approx(0.5, abs=0.08)

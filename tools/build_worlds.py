@@ -1,0 +1,48 @@
+"""Regenerate every ``worlds/<name>.urdf`` from ``worlds/<name>.yaml``.
+
+    python tools/build_worlds.py          # write the URDF files
+    python tools/build_worlds.py --check  # exit 1 listing stale or missing URDF files
+
+URDF files without a spec next to them (e.g. the quadrotor) are left alone.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from slam_uav.errors import UserError
+from slam_uav.sim.world_spec import load_world_spec
+from slam_uav.sim.world_urdf import world_urdf_text
+
+WORLDS = Path(__file__).resolve().parent.parent / "worlds"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--check", action="store_true", help="only report stale files")
+    parser.add_argument("--worlds-dir", type=Path, default=WORLDS)
+    args = parser.parse_args(argv)
+    stale: list[Path] = []
+    for spec_path in sorted(args.worlds_dir.glob("*.yaml")):
+        try:
+            text = world_urdf_text(load_world_spec(spec_path))
+        except UserError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        urdf = spec_path.with_suffix(".urdf")
+        if urdf.is_file() and urdf.read_text() == text:
+            continue
+        if args.check:
+            stale.append(urdf)
+        else:
+            urdf.write_text(text)
+            print(f"wrote {urdf}")
+    for path in stale:
+        print(f"stale: {path}")
+    return 1 if stale else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""World specs (YAML) and the URDF generated from them; installed as ``slam_uav.worlds``."""

@@ -1,0 +1,64 @@
+# 20 m x 14.7 m floor: an east-west corridor (2.05 m clear) with two rooms south of it and
+# three rooms north of it; the two south rooms also share a door. No free-standing obstacles.
+# Coordinates are wall centre lines (world frame, m); walls are 0.15 m thick.
+name: map1
+description: >-
+  Five rooms and an east-west corridor (20 m x 14.7 m, ~280 m2 free), 1.2 m doorways,
+  no free-standing obstacles; 6 UWB anchors on the walls at 0.5-2.3 m.
+wall_height_m: 2.5
+walls:
+  # outer walls
+  - {start: [0.0, 0.0], end: [20.0, 0.0]}
+  - {start: [20.0, 0.0], end: [20.0, 14.7]}
+  - {start: [20.0, 14.7], end: [0.0, 14.7]}
+  - {start: [0.0, 14.7], end: [0.0, 0.0]}
+  # corridor, south side: doors into rooms A (x 0-10) and B (x 10-20)
+  - start: [0.0, 6.0]
+    end: [20.0, 6.0]
+    doors: [{center_m: 5.0, width_m: 1.2}, {center_m: 15.0, width_m: 1.2}]
+  # corridor, north side: doors into rooms C (x 0-7), D (x 7-13), E (x 13-20)
+  - start: [0.0, 8.2]
+    end: [20.0, 8.2]
+    doors:
+      - {center_m: 3.5, width_m: 1.2}
+      - {center_m: 10.0, width_m: 1.2}
+      - {center_m: 16.5, width_m: 1.2}
+  # room A | room B, with a door at y = 3
+  - start: [10.0, 0.0]
+    end: [10.0, 6.0]
+    doors: [{center_m: 3.0, width_m: 1.2}]
+  # room C | room D | room E
+  - {start: [7.0, 8.2], end: [7.0, 14.7]}
+  - {start: [13.0, 8.2], end: [13.0, 14.7]}
+obstacles: []
+anchors:
+  - {id: 0, position: [5.0, 0.125, 2.3]}
+  - {id: 1, position: [19.875, 3.0, 0.5]}
+  - {id: 2, position: [15.0, 14.575, 1.8]}
+  - {id: 3, position: [0.125, 11.0, 1.2]}
+  - {id: 4, position: [12.0, 6.125, 2.0]}
+  - {id: 5, position: [1.5, 8.075, 0.8]}
+starts:
+  - {x: 1.5, y: 7.1, yaw_deg: 0}
+  - {x: 12.0, y: 7.1, yaw_deg: 180}
+  - {x: 18.5, y: 7.1, yaw_deg: 90}
+  - {x: 2.5, y: 2.0, yaw_deg: 45}
+  - {x: 7.0, y: 4.5, yaw_deg: -90}
+  - {x: 17.0, y: 2.0, yaw_deg: 135}
+  - {x: 12.5, y: 4.5, yaw_deg: 0}
+  - {x: 2.0, y: 12.5, yaw_deg: -45}
+  - {x: 10.0, y: 12.0, yaw_deg: 90}
+  - {x: 16.0, y: 12.5, yaw_deg: 180}
+tour:
+  - [3.5, 7.1]
+  - [3.5, 11.45]   # room C through its door
+  - [3.5, 7.1]
+  - [5.0, 7.1]
+  - [5.0, 3.0]     # room A
+  - [15.0, 3.0]    # through the A|B door into room B
+  - [15.0, 7.1]
+  - [16.5, 7.1]
+  - [16.5, 11.45]  # room E
+  - [16.5, 7.1]
+  - [10.0, 7.1]
+  - [10.0, 11.45]  # room D
