@@ -63,7 +63,7 @@ class ControllerConfig(Section):
     max_vz_mps: float = Field(0.8, gt=0.0, le=5.0)
     max_tilt_deg: float = Field(20.0, gt=0.0, le=45.0)
     max_yaw_rate_rps: float = Field(1.5, gt=0.0, le=10.0)
-    rate_hz: int = Field(240, ge=50, le=2000, description="control loop rate (divides physics)")
+    rate_hz: int = Field(120, ge=50, le=2000, description="control loop rate (divides physics)")
 
 
 class LidarConfig(Section):
@@ -76,6 +76,11 @@ class LidarConfig(Section):
     range_max_m: float = Field(30.0, gt=0.0, le=200.0)
     range_noise_std_m: float = Field(0.01, ge=0.0, le=1.0)
     ray_threads: int = Field(0, ge=0, le=64, description="pybullet rayTestBatch numThreads (0 = all)")
+    first_segment_m: float = Field(
+        8.0, ge=0.0, le=200.0,
+        description="rays are cast to this range first and misses re-cast to range_max "
+        "(identical ranges, less ray-test work); 0 casts full-length rays at once",
+    )
 
 
 class UwbConfig(Section):
@@ -117,10 +122,13 @@ class MissionConfig(Section):
 
 
 class RecordingConfig(Section):
-    pose_rate_hz: float = Field(20.0, gt=0.0, le=240.0)
-    lidar_rate_hz: float = Field(10.0, ge=0.0, le=240.0, description="0 disables LIDAR logging")
-    scalars_rate_hz: float = Field(10.0, gt=0.0, le=240.0)
-    path_rate_hz: float = Field(1.0, gt=0.0, le=240.0)
+    """What the rerun recording logs and how often (sim-time rates; big things log slowly)."""
+
+    pose_rate_hz: float = Field(10.0, gt=0.0, le=240.0)
+    lidar_rate_hz: float = Field(5.0, ge=0.0, le=240.0, description="0 disables LIDAR logging")
+    uwb_rate_hz: float = Field(5.0, ge=0.0, le=240.0, description="0 disables UWB range lines")
+    scalars_rate_hz: float = Field(5.0, gt=0.0, le=240.0)
+    path_rate_hz: float = Field(0.5, gt=0.0, le=240.0)
 
 
 class Config(Section):

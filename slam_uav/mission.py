@@ -46,6 +46,7 @@ from slam_uav.viz.recorder import NullRecorder, RerunRecorder
 NAVS = ("tour",)
 NAV_RATE_HZ = 20.0
 TRAJECTORY_RATE_HZ = 40.0
+PATH_DECIMATION = 20  # the recorded path keeps every 20th trajectory sample (2 Hz)
 
 
 @dataclass
@@ -153,9 +154,9 @@ class Mission:
             "path": RateTimer(cfg.recording.path_rate_hz, hz),
             "progress": RateTimer(1.0, hz),
         }
-        lidar_timer = (
-            RateTimer(cfg.recording.lidar_rate_hz, hz) if cfg.recording.lidar_rate_hz > 0 else None
-        )
+        rc = cfg.recording
+        lidar_timer = RateTimer(rc.lidar_rate_hz, hz) if rc.lidar_rate_hz > 0 else None
+        uwb_timer = RateTimer(rc.uwb_rate_hz, hz) if rc.uwb_rate_hz > 0 else None
         dt_ctrl = 1.0 / timers["control"].actual_rate_hz
         dt_imu = 1.0 / cfg.imu.rate_hz
         self._log_static(sim)
@@ -219,7 +220,9 @@ class Mission:
                 saturated_steps += controller.saturated
                 max_rotor = max(max_rotor, float(omega.max()))
 
-            frame = self._record(out, timers, lidar_timer, frame, trajectory, sim, altitude)
+            frame = self._record(
+                out, timers, lidar_timer, uwb_timer, frame, trajectory, sim, altitude
+            )
             if timers["progress"].due(k) and self.progress is not None:
                 wall = time.perf_counter() - wall_start
                 self.progress(t, t / wall if wall > 0 else 0.0)
@@ -267,7 +270,9 @@ class Mission:
             altitude_m=altitude.altitude_m,
         )
 
-    def _record(self, out, timers, lidar_timer, frame, trajectory, sim, altitude) -> int:
+    def _record(
+        self, out, timers, lidar_timer, uwb_timer, frame, trajectory, sim, altitude
+    ) -> int:
         rec, k, t = self.recorder, out.step, out.t
         if not rec.enabled:
             return frame
@@ -278,7 +283,7 @@ class Mission:
             rec.log_est_pose(t, frame, out.truth.position_m, out.truth.quaternion_xyzw)
         if out.scan is not None and lidar_timer is not None and lidar_timer.due(k):
             rec.log_scan(t, frame, out.scan.points_sensor())
-        if out.uwb is not None and out.uwb.ranges:
+        if out.uwb is not None and out.uwb.ranges and uwb_timer is not None and uwb_timer.due(k):
             anchors = np.array([r.anchor_position_m for r in out.uwb.ranges])
             los = np.array([r.los for r in out.uwb.ranges])
             rec.log_uwb(t, frame, out.uwb_tag_m, anchors, los)
@@ -293,7 +298,7 @@ class Mission:
                 values[f"rotor_speed_{i}_rads"] = float(w)
             rec.log_scalars(t, frame, values)
         if timers["path"].due(k) and len(trajectory) > 1:
-            rec.log_truth_path(t, trajectory.xyz, frame)
+            rec.log_truth_path(t, trajectory.xyz[::PATH_DECIMATION], frame)
         return frame
 
 

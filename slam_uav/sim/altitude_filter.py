@@ -45,14 +45,36 @@ class AltitudeFilter:
         return float(self.x[1])
 
     def predict(self, specific_force_body: np.ndarray, rotation: np.ndarray, dt: float) -> None:
-        """Propagate with one IMU sample over ``dt`` seconds."""
-        az = float(rotation[2] @ specific_force_body) - self._g - self.x[2]
-        z, vz, b = self.x
-        self.x = np.array([z + vz * dt + 0.5 * az * dt * dt, vz + az * dt, b])
-        f = np.array([[1.0, dt, -0.5 * dt * dt], [0.0, 1.0, -dt], [0.0, 0.0, 1.0]])
-        g = np.array([0.5 * dt * dt, dt, 0.0])
-        self.P = f @ self.P @ f.T + self._q_acc * np.outer(g, g)
-        self.P[2, 2] += self._q_bias * dt
+        """Propagate with one IMU sample over ``dt`` seconds.
+
+        ``F = [[1, dt, -dt^2/2], [0, 1, -dt], [0, 0, 1]]``, process noise from the accelerometer
+        white noise (through ``G = [dt^2/2, dt, 0]``) and the bias random walk; written out in
+        scalars because it runs at the IMU rate and numpy's call overhead on 3x3 would dominate.
+        """
+        r2 = rotation[2]
+        f = specific_force_body
+        z, vz, b = self.x.tolist()
+        az = float(r2[0] * f[0] + r2[1] * f[1] + r2[2] * f[2]) - self._g - b
+        h = 0.5 * dt * dt
+        self.x = np.array([z + vz * dt + h * az, vz + az * dt, b])
+        (p00, p01, p02), (_, p11, p12), (_, _, p22) = self.P.tolist()
+        # A = F P, then F P F^T, symmetric
+        a00, a01, a02 = p00 + dt * p01 - h * p02, p01 + dt * p11 - h * p12, p02 + dt * p12 - h * p22
+        a10, a11, a12 = p01 - dt * p02, p11 - dt * p12, p12 - dt * p22
+        a20, a21, a22 = p02, p12, p22
+        n00 = a00 + dt * a01 - h * a02
+        n01 = a01 - dt * a02
+        n02 = a02
+        n11 = a11 - dt * a12
+        n12 = a12
+        n22 = a22
+        q = self._q_acc
+        n00 += q * h * h
+        n01 += q * h * dt
+        n11 += q * dt * dt
+        n22 += self._q_bias * dt
+        del a10, a20, a21
+        self.P = np.array([[n00, n01, n02], [n01, n11, n12], [n02, n12, n22]])
 
     def update_sonar(self, range_m: float, rotation: np.ndarray) -> bool:
         """Fuse one sonar reading; returns False if it was rejected or invalid."""

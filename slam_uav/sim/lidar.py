@@ -15,8 +15,8 @@ from slam_uav.types import LidarScan
 MAX_RAYS_PER_BATCH = 16383
 """pybullet 3.2.7 silently returns nothing for a batch of 16384 rays or more (DESIGN.md)."""
 
-_object_id = itemgetter(0)
 _hit_fraction = itemgetter(2)
+_OVERLAP_M = 0.02
 
 
 def beam_angles(beams: int, fov_deg: float) -> tuple[float, float]:
@@ -75,7 +75,18 @@ class Lidar:
         self.directions_sensor.setflags(write=False)
         self._rmin = float(cfg.range_min_m)
         self._rmax = float(cfg.range_max_m)
-        self._span = self._rmax - self._rmin
+        # (near, far, hit-fraction cutoff). Bullet reports surfaces within a few mm beyond a
+        # ray's end as hits at its end, so hits in the last OVERLAP_M of the first segment are
+        # left to the second, which starts 2 * OVERLAP_M before the boundary.
+        first = float(cfg.first_segment_m)
+        if self._rmin + 4 * _OVERLAP_M < first < self._rmax:
+            length = first - self._rmin
+            self._segments = (
+                (self._rmin, first, 1.0 - _OVERLAP_M / length),
+                (first - 2 * _OVERLAP_M, self._rmax, 1.0),
+            )
+        else:
+            self._segments = ((self._rmin, self._rmax, 1.0),)
         self._threads = int(cfg.ray_threads)
 
     @property
@@ -88,20 +99,32 @@ class Lidar:
         o = np.asarray(origin_world, dtype=float).reshape(3)
         rot = np.asarray(rotation_world_from_sensor, dtype=float).reshape(3, 3)
         d = self.directions_sensor @ rot.T  # (beams, 3) in the world frame
-        res = p.rayTestBatch(
-            o + self._rmin * d,
-            o + self._rmax * d,
-            numThreads=self._threads,
-            collisionFilterMask=SENSOR_RAY_MASK,
-            physicsClientId=self._client,
-        )
-        n = self._cfg.beams
-        if len(res) != n:  # pybullet returns an empty tuple when a batch is too large
-            raise RuntimeError(f"rayTestBatch returned {len(res)} results for {n} rays")
-        hit = np.fromiter(map(_object_id, res), dtype=np.int64, count=n) >= 0
-        frac = np.fromiter(map(_hit_fraction, res), dtype=np.float64, count=n)
-        r = self._rmin + frac * self._span
-        r[~hit] = np.inf
+        r = np.full(self._cfg.beams, np.inf)
+        todo: np.ndarray | None = None  # beams still without a return (None: all of them)
+        # Cast a short segment first and re-cast only the beams that found nothing: Bullet's
+        # broadphase tests every AABB along a ray, so a 30 m ray through a building costs far
+        # more than one that ends at the first wall. A beam that enters a solid before a
+        # segment boundary is hit in that segment, so the ranges equal one full-length cast.
+        for near, far, cutoff in self._segments:
+            dirs = d if todo is None else d[todo]
+            res = p.rayTestBatch(
+                o + near * dirs,
+                o + far * dirs,
+                numThreads=self._threads,
+                collisionFilterMask=SENSOR_RAY_MASK,
+                physicsClientId=self._client,
+            )
+            n = len(dirs)
+            if len(res) != n:  # pybullet returns an empty tuple when a batch is too large
+                raise RuntimeError(f"rayTestBatch returned {len(res)} results for {n} rays")
+            # a miss reports fraction 1.0 (and object -1); reading one field halves the work
+            frac = np.fromiter(map(_hit_fraction, res), dtype=np.float64, count=n)
+            hit = frac < cutoff
+            idx = np.flatnonzero(hit) if todo is None else todo[hit]
+            r[idx] = near + frac[hit] * (far - near)
+            todo = np.flatnonzero(~hit) if todo is None else todo[~hit]
+            if todo.size == 0:
+                break
         return r
 
     def scan(

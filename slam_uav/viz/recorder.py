@@ -27,6 +27,7 @@ Entity paths (DESIGN.md "Rerun recording")::
 
 from __future__ import annotations
 
+import datetime
 import os
 import uuid
 from collections.abc import Iterable, Mapping, Sequence
@@ -190,6 +191,48 @@ class _Closed:
         raise RuntimeError("the recorder is closed")
 
 
+class _Series:
+    """Rows of one time series waiting to be sent as columns (one ``send_columns`` call per
+    ``capacity`` rows instead of one ``log`` call per row: far less per-frame SDK work)."""
+
+    capacity = 64
+
+    def __init__(self, entity: str) -> None:
+        self.entity = entity
+        self._t: list[float] = []
+        self._frames: list[int] = []
+        self._rows: list[tuple[float, ...]] = []
+
+    def add(self, t: float, frame: int, row: tuple[float, ...]) -> None:
+        self._t.append(t)
+        self._frames.append(frame)
+        self._rows.append(row)
+
+    @property
+    def full(self) -> bool:
+        return len(self._t) >= self.capacity
+
+    def take(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t, frames, rows = np.array(self._t), np.array(self._frames), np.array(self._rows)
+        self._t, self._frames, self._rows = [], [], []
+        return t, frames, rows
+
+
+def _time_columns(t: np.ndarray, frames: np.ndarray) -> list[Any]:
+    return [
+        rr.TimeColumn("sim_time", duration=t),
+        rr.TimeColumn("frame", sequence=frames.astype(np.int64)),
+    ]
+
+
+def _file_batching() -> Any:
+    """Chunk batching for a file sink: fewer, larger chunks than rerun's live-view default
+    (200 ms / 2 MiB), which cuts the SDK's background encoding work during a mission."""
+    return rr.ChunkBatcherConfig(
+        flush_tick=datetime.timedelta(seconds=2.0), flush_num_bytes=16 * 2**20
+    )
+
+
 class RerunRecorder(NullRecorder):
     """Write a mission to an .rrd file through its own ``rr.RecordingStream``.
 
@@ -219,7 +262,9 @@ class RerunRecorder(NullRecorder):
         self._nav_z = float(nav_z_m)
         self._tmp = temp_path_for(self.path)
         self._rec: Any = rr.RecordingStream(
-            application_id, recording_id=recording_id or str(uuid.uuid4())
+            application_id,
+            recording_id=recording_id or str(uuid.uuid4()),
+            batcher_config=_file_batching(),
         )
         try:
             self._rec.save(self._tmp, default_blueprint=default_blueprint())
@@ -230,6 +275,9 @@ class RerunRecorder(NullRecorder):
         self._log_airframe("world/truth/uav/body", arm_length_m, TRUTH_COLOR)
         self._log_airframe("world/est/uav/body", arm_length_m, EST_COLOR)
         self._metric_paths: dict[str, str] = {}
+        self._poses: dict[str, _Series] = {}
+        self._t, self._frame = 0.0, 0
+        self._scalars: dict[str, _Series] = {}
 
     # -- static scene -------------------------------------------------------------------------
 
@@ -300,7 +348,12 @@ class RerunRecorder(NullRecorder):
     def log_scalars(self, t: float, frame: int, values: Mapping[str, float]) -> None:
         self._stamp(t, frame)
         for name, value in values.items():
-            self._rec.log(self._metric_path(name), rr.Scalars(float(value)))
+            series = self._scalars.get(name)
+            if series is None:
+                series = self._scalars[name] = _Series(self._metric_path(name))
+            series.add(t, frame, (float(value),))
+            if series.full:
+                self._flush_scalars(series)
 
     def log_occupancy(
         self,
@@ -359,6 +412,7 @@ class RerunRecorder(NullRecorder):
         """Flush, write the file footer and rename the temporary file onto ``path``."""
         if isinstance(self._rec, _Closed):
             return
+        self._flush_series()
         rec, self._rec = self._rec, _Closed()
         rec.flush()
         rec.disconnect()  # closes the file sink (writes the footer)
@@ -375,18 +429,43 @@ class RerunRecorder(NullRecorder):
     # -- helpers ------------------------------------------------------------------------------
 
     def _stamp(self, t: float, frame: int | None) -> None:
-        self._rec.set_time("sim_time", duration=float(t))
+        self._t = float(t)
+        self._rec.set_time("sim_time", duration=self._t)
         if frame is not None:
-            self._rec.set_time("frame", sequence=int(frame))
+            self._frame = int(frame)
+            self._rec.set_time("frame", sequence=self._frame)
 
     def _log_pose(self, entity: str, position_m: np.ndarray, quaternion_xyzw: np.ndarray) -> None:
-        self._rec.log(
-            entity,
-            rr.Transform3D(
-                translation=np.asarray(position_m, dtype=np.float32),
-                quaternion=np.asarray(quaternion_xyzw, dtype=np.float32),
-            ),
-        )
+        series = self._poses.get(entity)
+        if series is None:
+            series = self._poses[entity] = _Series(entity)
+        series.add(self._t, self._frame, (*position_m, *quaternion_xyzw))
+        if series.full:
+            self._flush_poses(series)
+
+    def _flush_poses(self, series: _Series) -> None:
+        t, frames, rows = series.take()
+        if len(t):
+            self._rec.send_columns(
+                series.entity,
+                indexes=_time_columns(t, frames),
+                columns=rr.Transform3D.columns(translation=rows[:, :3], quaternion=rows[:, 3:]),
+            )
+
+    def _flush_scalars(self, series: _Series) -> None:
+        t, frames, rows = series.take()
+        if len(t):
+            self._rec.send_columns(
+                series.entity,
+                indexes=_time_columns(t, frames),
+                columns=rr.Scalars.columns(scalars=rows[:, 0]),
+            )
+
+    def _flush_series(self) -> None:
+        for series in self._poses.values():
+            self._flush_poses(series)
+        for series in self._scalars.values():
+            self._flush_scalars(series)
 
     def _metric_path(self, name: str) -> str:
         path = self._metric_paths.get(name)

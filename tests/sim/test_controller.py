@@ -34,15 +34,19 @@ def vehicle():
 
 
 def fly(cid, quad, ctrl, setpoint_at, seconds):
-    """Run the closed loop; returns (t, position (N,3), yaw (N,), rotor commands (N,4))."""
+    """Run the closed loop (controller at its configured rate, zero-order hold between);
+    returns (t, position (N,3), yaw (N,), rotor commands (N,4)) at the physics rate."""
+    every = round(HZ / ctrl.cfg.rate_hz)
     ts, xyz, yaw, cmds = [], [], [], []
+    omega = np.zeros(4)
     for k in range(int(seconds * HZ)):
         t = k / HZ
         s = quad.read_state(t)
         rot = quat_to_matrix(s.quaternion_xyzw)
-        fs = FlightState(s.position_m, s.velocity_mps, rot, rot.T @ s.angular_velocity_rps)
-        omega = ctrl.update(setpoint_at(t), fs, 1 / HZ)
-        quad.command_rotor_speeds(omega)
+        if k % every == 0:
+            fs = FlightState(s.position_m, s.velocity_mps, rot, rot.T @ s.angular_velocity_rps)
+            omega = ctrl.update(setpoint_at(t), fs, every / HZ)
+            quad.command_rotor_speeds(omega)
         quad.apply_forces(s, rot)
         p.stepSimulation(physicsClientId=cid)
         ts.append(t)

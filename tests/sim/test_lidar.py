@@ -215,3 +215,31 @@ def test_largest_batch_still_returns_every_beam(client):
     r = lidar.scan(0.0, ORIGIN, LEVEL).ranges_m
     assert r.shape == (16383,)
     np.testing.assert_allclose(r, 5.0 / np.cos(lidar.angles_rad), atol=1e-9)
+
+
+def test_segmented_cast_equals_one_full_length_cast():
+    """The short-first-segment optimisation must not change a single range (map2, tilted too)."""
+    from scipy.spatial.transform import Rotation
+
+    from slam_uav.sim.world import load_world
+    from slam_uav.sim.world_spec import load_world_spec
+
+    cid = p.connect(p.DIRECT)
+    try:
+        spec = load_world_spec("map2")
+        load_world(cid, spec)
+        base = LidarConfig(range_noise_std_m=0.0)
+        whole = Lidar(cid, base.model_copy(update={"first_segment_m": 0.0}), np.random.default_rng(0))
+        split = Lidar(cid, base.model_copy(update={"first_segment_m": 4.0}), np.random.default_rng(0))
+        rng = np.random.default_rng(7)
+        for start in spec.starts:
+            origin = np.array([start.x, start.y, 0.9])
+            rot = Rotation.from_euler("xyz", [*rng.uniform(-0.2, 0.2, 2), start.yaw_rad]).as_matrix()
+            a, b = whole.cast(origin, rot), split.cast(origin, rot)
+            assert np.array_equal(np.isinf(a), np.isinf(b))
+            finite = np.isfinite(a)
+            # Bullet's ray/box precision depends on ray length: sub-mm, far below the 1 cm noise
+            assert np.abs(a[finite] - b[finite]).max() < 1e-3
+            assert finite.sum() > 500
+    finally:
+        p.disconnect(cid)
