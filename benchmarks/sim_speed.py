@@ -92,9 +92,11 @@ class Stopwatch:
 
 def full_mission(world: str) -> dict:
     cfg = Config()
-    with tempfile.TemporaryDirectory() as tmp, Stopwatch("stepSimulation") as steps, Stopwatch(
-        "rayTestBatch"
-    ) as rays:
+    with (
+        tempfile.TemporaryDirectory() as tmp,
+        Stopwatch("stepSimulation") as steps,
+        Stopwatch("rayTestBatch") as rays,
+    ):
         out = Path(tmp)
         t0 = time.perf_counter()
         outcome = run_mission(world, "tour", 0, cfg, out, out / "run.rrd")
@@ -123,20 +125,26 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=20.0, help="sim seconds for layers 1-2")
     args = ap.parse_args()
     cpu = subprocess.run(["nproc"], capture_output=True, text=True).stdout.strip()
-    print(f"commit {git_commit()}  python {sys.version.split()[0]}  {platform.machine()}  "
-          f"{cpu} cores  pybullet {pybullet.getAPIVersion()}")
+    print(
+        f"commit {git_commit()}  python {sys.version.split()[0]}  {platform.machine()}  "
+        f"{cpu} cores  pybullet {pybullet.getAPIVersion()}"
+    )
     print(f"world {args.world}")
     rtf1 = physics_only(args.world, args.seconds)
     print(f"1 physics only            RTF {rtf1:8.1f}x")
     rtf2 = physics_and_sensors(args.world, args.seconds)
     print(f"2 physics + sensors       RTF {rtf2:8.1f}x")
     m = full_mission(args.world)
-    print(f"3 tour mission + rerun    RTF {m['rtf']:8.1f}x  ({m['sim_time_s']:.1f} s sim in "
-          f"{m['wall_s']:.1f} s wall, completed={m['completed']}, collisions={m['collisions']}, "
-          f"rrd {m['rrd_mb']:.1f} MB)")
-    print(f"  stepSimulation {m['physics_s']:.2f} s, rayTestBatch {m['rays_s']:.2f} s "
-          f"({m['ray_calls']} calls), everything else {m['other_s']:.2f} s = "
-          f"{100 * m['other_fraction']:.1f} % of wall time")
+    print(
+        f"3 tour mission + rerun    RTF {m['rtf']:8.1f}x  ({m['sim_time_s']:.1f} s sim in "
+        f"{m['wall_s']:.1f} s wall, completed={m['completed']}, collisions={m['collisions']}, "
+        f"rrd {m['rrd_mb']:.1f} MB)"
+    )
+    print(
+        f"  stepSimulation {m['physics_s']:.2f} s, rayTestBatch {m['rays_s']:.2f} s "
+        f"({m['ray_calls']} calls), everything else {m['other_s']:.2f} s = "
+        f"{100 * m['other_fraction']:.1f} % of wall time"
+    )
     return 0
 
 

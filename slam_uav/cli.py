@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import Annotated
 
 import typer
 from rich.console import Console
@@ -39,36 +40,50 @@ def worlds_cmd() -> None:
     for name in list_world_names():
         spec = load_world_spec(name)
         table.add_row(
-            name, f"{free_area_m2(spec):.1f}", str(len(spec.obstacles)), str(len(spec.anchors)),
-            str(len(spec.starts)), f"{spec.tour_length_m():.0f}",
+            name,
+            f"{free_area_m2(spec):.1f}",
+            str(len(spec.obstacles)),
+            str(len(spec.anchors)),
+            str(len(spec.starts)),
+            f"{spec.tour_length_m():.0f}",
         )
     out_console.print(table)
 
 
 @app.command("run")
 def run_cmd(
-    world: str = typer.Option("map2", help="world name (see `slam-uav worlds`) or spec path"),
-    nav: str = typer.Option("tour", help="navigation: tour"),
-    start: int = typer.Option(0, help="start pose index (0-9)"),
-    seed: int = typer.Option(0, help="random seed; the same seed gives the same run"),
-    out: Path | None = typer.Option(None, help="output folder [runs/WORLD-NAV-sSTART-seedSEED]"),
-    rrd: Path | None = typer.Option(None, help="rerun recording file [OUT/run.rrd]"),
-    no_rrd: bool = typer.Option(False, "--no-rrd", help="do not record"),
-    max_time: float | None = typer.Option(None, help="sim-time limit, s (mission.max_time_s)"),
-    config: Path | None = typer.Option(None, help="TOML or YAML config file"),
-    set_: list[str] = typer.Option([], "--set", help="override a config value: key=value"),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress display"),
+    world: Annotated[
+        str, typer.Option(help="world name (`slam-uav worlds`) or spec path")
+    ] = "map2",
+    nav: Annotated[str, typer.Option(help="navigation: tour")] = "tour",
+    start: Annotated[int, typer.Option(help="start pose index (0-9)")] = 0,
+    seed: Annotated[int, typer.Option(help="random seed; the same seed gives the same run")] = 0,
+    out: Annotated[
+        Path | None, typer.Option(help="output folder [runs/WORLD-NAV-sSTART-seedSEED]")
+    ] = None,
+    rrd: Annotated[Path | None, typer.Option(help="rerun recording file [OUT/run.rrd]")] = None,
+    no_rrd: Annotated[bool, typer.Option("--no-rrd", help="do not record")] = False,
+    max_time: Annotated[
+        float | None, typer.Option(help="sim-time limit, s (mission.max_time_s)")
+    ] = None,
+    config: Annotated[Path | None, typer.Option(help="TOML or YAML config file")] = None,
+    set_: Annotated[
+        list[str] | None, typer.Option("--set", help="override a config value: key=value")
+    ] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="no progress display")] = False,
 ) -> None:
     """Fly one headless mission and write results.json, trajectories and run.rrd."""
     import json
 
     from slam_uav.mission import run_mission
 
-    overrides = [f"seed={seed}", *set_]
+    overrides = [f"seed={seed}", *(set_ or [])]
     if max_time is not None:
         overrides.append(f"mission.max_time_s={max_time}")
     cfg = load_config(config, overrides)
-    out_dir = out if out is not None else Path("runs") / f"{Path(world).stem}-{nav}-s{start}-seed{seed}"
+    out_dir = (
+        out if out is not None else Path("runs") / f"{Path(world).stem}-{nav}-s{start}-seed{seed}"
+    )
     rrd_path = None if no_rrd else (rrd if rrd is not None else out_dir / "run.rrd")
 
     progress = Progress(
@@ -90,8 +105,20 @@ def run_cmd(
         outcome = run_mission(world, nav, start, cfg, out_dir, rrd_path, report)
     res = outcome.results
     keys = (
-        "world", "nav", "start", "seed", "completed", "reason", "sim_time_s", "distance_m",
-        "coverage", "collisions", "stops", "ate_rmse_m", "wall_time_s", "real_time_factor",
+        "world",
+        "nav",
+        "start",
+        "seed",
+        "completed",
+        "reason",
+        "sim_time_s",
+        "distance_m",
+        "coverage",
+        "collisions",
+        "stops",
+        "ate_rmse_m",
+        "wall_time_s",
+        "real_time_factor",
     )
     table = Table(title=f"mission {out_dir}", show_header=False)
     for key in keys:

@@ -1,4 +1,4 @@
-"""Run configuration: one pydantic section per stage, loaded from TOML/YAML, overridden by ``--set``.
+"""Run configuration: one pydantic section per stage, from TOML/YAML, overridden by ``--set``.
 
 Every field has a unit in its name or description and a validated range, so a value out of
 range is a user error with a one-line message (see :func:`load_config`).
@@ -58,7 +58,9 @@ class ControllerConfig(Section):
     vz_ki: float = Field(2.0, ge=0.0, description="vertical velocity I gain, 1/s^2")
     att_kp: float = Field(8.0, gt=0.0, description="attitude P gain, 1/s")
     yaw_kp: float = Field(3.0, gt=0.0, description="yaw P gain, 1/s")
-    rate_kp: float = Field(20.0, gt=0.0, description="body-rate P gain (torque = J * k * error), 1/s")
+    rate_kp: float = Field(
+        20.0, gt=0.0, description="body-rate P gain (torque = J * k * error), 1/s"
+    )
     max_speed_mps: float = Field(1.0, gt=0.0, le=10.0, description="horizontal speed limit")
     max_vz_mps: float = Field(0.8, gt=0.0, le=5.0)
     max_tilt_deg: float = Field(20.0, gt=0.0, le=45.0)
@@ -75,9 +77,13 @@ class LidarConfig(Section):
     range_min_m: float = Field(0.1, ge=0.0)
     range_max_m: float = Field(30.0, gt=0.0, le=200.0)
     range_noise_std_m: float = Field(0.01, ge=0.0, le=1.0)
-    ray_threads: int = Field(0, ge=0, le=64, description="pybullet rayTestBatch numThreads (0 = all)")
+    ray_threads: int = Field(
+        0, ge=0, le=64, description="pybullet rayTestBatch numThreads (0 = all)"
+    )
     first_segment_m: float = Field(
-        8.0, ge=0.0, le=200.0,
+        8.0,
+        ge=0.0,
+        le=200.0,
         description="rays are cast to this range first and misses re-cast to range_max "
         "(identical ranges, less ray-test work); 0 casts full-length rays at once",
     )

@@ -85,8 +85,12 @@ def git_commit() -> str | None:
     """Commit of the source tree this code runs from, if it is a git checkout."""
     try:
         out = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], cwd=Path(__file__).parent,
-            capture_output=True, text=True, timeout=5, check=False,
+            ["git", "rev-parse", "--short", "HEAD"],
+            cwd=Path(__file__).parent,
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=False,
         )
     except (OSError, subprocess.SubprocessError):
         return None
@@ -118,7 +122,9 @@ class Mission:
     def _make_nav(self, sim: Simulator) -> TourFollower:
         m = self.cfg.mission
         return TourFollower(
-            tour_waypoints(self.spec, self.start), m.cruise_altitude_m, m.tour_speed_mps,
+            tour_waypoints(self.spec, self.start),
+            m.cruise_altitude_m,
+            m.tour_speed_mps,
             m.waypoint_tolerance_m,
         )
 
@@ -134,13 +140,17 @@ class Mission:
         return outcome
 
     def _fly(self, sim: Simulator, wall_start: float) -> MissionOutcome:
-        cfg, rec = self.cfg, self.recorder
+        cfg = self.cfg
         g = cfg.physics.gravity_mps2
         hz = cfg.physics.rate_hz
         controller = FlightController(cfg.controller, sim.quad.params, g)
         altitude = AltitudeFilter(
-            sim.quad.sonar_offset_m, cfg.sonar.range_noise_std_m, cfg.imu.accel_noise_std_mps2,
-            cfg.imu.accel_bias_rw_mps2_sqrts, g, initial_z_m=float(sim.state.position_m[2]),
+            sim.quad.sonar_offset_m,
+            cfg.sonar.range_noise_std_m,
+            cfg.imu.accel_noise_std_mps2,
+            cfg.imu.accel_bias_rw_mps2_sqrts,
+            g,
+            initial_z_m=float(sim.state.position_m[2]),
         )
         nav = self._make_nav(sim)
         collisions = CollisionCounter(self.spec_floor_links(sim))
@@ -191,7 +201,10 @@ class Mission:
 
             if timers["nav"].due(k):
                 if phase == "takeoff":
-                    if abs(altitude.altitude_m - cruise) < 0.05 and abs(altitude.vertical_speed_mps) < 0.1:
+                    if (
+                        abs(altitude.altitude_m - cruise) < 0.05
+                        and abs(altitude.vertical_speed_mps) < 0.1
+                    ):
                         phase, airborne, takeoff_time = "navigate", True, t
                     elif t > cfg.mission.takeoff_timeout_s:
                         reason = "takeoff_failed"
@@ -251,7 +264,9 @@ class Mission:
             "takeoff_time_s": None if takeoff_time is None else round(takeoff_time, 4),
             "max_rotor_speed_rads": round(max_rotor, 3),
             "rotor_saturation_fraction": round(saturated_steps / max(control_steps, 1), 6),
-            "collision_events": [{"t": round(te, 4), "link": name} for te, name in collisions.events],
+            "collision_events": [
+                {"t": round(te, 4), "link": name} for te, name in collisions.events
+            ],
             "version": __version__,
             "commit": git_commit(),
         }
@@ -266,13 +281,12 @@ class Mission:
         """Planar pose for the tour follower: the true one (see the module docstring)."""
         pos = out.truth.position_m
         return PoseEstimate(
-            t=out.t, pose=Pose2(float(pos[0]), float(pos[1]), _yaw_of(out.rotation)),
+            t=out.t,
+            pose=Pose2(float(pos[0]), float(pos[1]), _yaw_of(out.rotation)),
             altitude_m=altitude.altitude_m,
         )
 
-    def _record(
-        self, out, timers, lidar_timer, uwb_timer, frame, trajectory, sim, altitude
-    ) -> int:
+    def _record(self, out, timers, lidar_timer, uwb_timer, frame, trajectory, sim, altitude) -> int:
         rec, k, t = self.recorder, out.step, out.t
         if not rec.enabled:
             return frame

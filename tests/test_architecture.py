@@ -30,7 +30,9 @@ def test_import_contracts_hold():
 def test_ruff_is_clean():
     out = subprocess.run(
         [*_tool("ruff"), "check", "slam_uav", "tests", "tools", "benchmarks"],
-        cwd=ROOT, capture_output=True, text=True,
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
     )
     assert out.returncode == 0, out.stdout + out.stderr
 

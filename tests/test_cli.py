@@ -10,7 +10,10 @@ import pytest
 
 def slam_uav(*args: str, cwd=None) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "slam_uav", *args], capture_output=True, text=True, cwd=cwd,
+        [sys.executable, "-m", "slam_uav", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
         timeout=120,
     )
 

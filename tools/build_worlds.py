@@ -1,9 +1,8 @@
-"""Regenerate every ``worlds/<name>.urdf`` from ``worlds/<name>.yaml``.
+"""Regenerate every ``worlds/<name>.urdf`` from ``worlds/<name>.yaml``, and the vehicle's
+``worlds/quadrotor.urdf`` from ``slam_uav/sim/airframe.py``.
 
     python tools/build_worlds.py          # write the URDF files
     python tools/build_worlds.py --check  # exit 1 listing stale or missing URDF files
-
-URDF files without a spec next to them (e.g. the quadrotor) are left alone.
 """
 
 from __future__ import annotations
@@ -13,6 +12,7 @@ import sys
 from pathlib import Path
 
 from slam_uav.errors import UserError
+from slam_uav.sim.airframe import quadrotor_urdf_text
 from slam_uav.sim.world_spec import load_world_spec
 from slam_uav.sim.world_urdf import world_urdf_text
 
@@ -25,13 +25,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--worlds-dir", type=Path, default=WORLDS)
     args = parser.parse_args(argv)
     stale: list[Path] = []
+    targets: list[tuple[Path, str]] = [(args.worlds_dir / "quadrotor.urdf", quadrotor_urdf_text())]
     for spec_path in sorted(args.worlds_dir.glob("*.yaml")):
         try:
-            text = world_urdf_text(load_world_spec(spec_path))
+            targets.append(
+                (spec_path.with_suffix(".urdf"), world_urdf_text(load_world_spec(spec_path)))
+            )
         except UserError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
-        urdf = spec_path.with_suffix(".urdf")
+    for urdf, text in targets:
         if urdf.is_file() and urdf.read_text() == text:
             continue
         if args.check:

@@ -1,4 +1,4 @@
-"""Everything that touches pybullet: worlds, the quadrotor, its controller, sensors, the stepping loop."""
+"""Everything that touches pybullet: worlds, quadrotor, controller, sensors, the stepping loop."""
 
 import os
 import sys

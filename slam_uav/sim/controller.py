@@ -55,6 +55,7 @@ class FlightController:
         yaw_per_thrust = -vehicle.rotor_spin_ccw * vehicle.torque_coeff / vehicle.thrust_coeff
         allocation = np.vstack([np.ones(4), xy[:, 1], -xy[:, 0], yaw_per_thrust])
         self._mix = np.linalg.inv(allocation)
+        self._mix_yaw = self._mix[:, 3].tolist()
         kf = vehicle.thrust_coeff
         self._thrust_min = kf * vehicle.rotor_speed_min_rads**2
         self._thrust_max = kf * vehicle.rotor_speed_max_rads**2
@@ -65,6 +66,7 @@ class FlightController:
         self._vel_integral = [0.0, 0.0, 0.0]
         self._yaw_ref: float | None = None
         self.saturated = False
+        self.yaw_limited = False
 
     def velocity_setpoint(
         self, sp: Setpoint, state: FlightState
@@ -162,7 +164,28 @@ class FlightController:
         tz = jz * k * (rate_z - wz) + (wx * jy * wy - wy * jx * wx)
 
         collective = self.vehicle.mass_kg * (fx * r02 + fy * r12 + fz * r22)
-        thrusts = self._mix @ (collective, tx, ty, tz)
-        clipped = np.clip(thrusts, self._thrust_min, self._thrust_max)
-        self.saturated = bool((clipped != thrusts).any())
+        return self._mix_to_rotor_speeds(collective, tx, ty, tz)
+
+    def _mix_to_rotor_speeds(
+        self, collective: float, tx: float, ty: float, tz: float
+    ) -> np.ndarray:
+        """Allocate thrust and torques to the rotors, yaw last.
+
+        Yaw authority of a quadrotor is small (reaction torque is ~1.6 % of thrust per metre), so
+        a full yaw demand would saturate rotors and cost roll/pitch control. Yaw torque is cut to
+        what the rotors have left after thrust, roll and pitch; what still does not fit is clipped.
+        """
+        base = (self._mix[:, :3] @ (collective, tx, ty)).tolist()
+        yaw_col = self._mix_yaw
+        lo, hi = self._thrust_min, self._thrust_max
+        limit = abs(tz)
+        for b, m in zip(base, yaw_col, strict=True):
+            room = (hi - b) if m * tz > 0 else (b - lo)
+            limit = min(limit, max(room, 0.0) / abs(m))
+        self.yaw_limited = limit < abs(tz)
+        tz = math.copysign(limit, tz)
+        thrusts = np.array([b + tz * m for b, m in zip(base, yaw_col, strict=True)])
+        clipped = np.clip(thrusts, lo, hi)
+        # thrust, roll or pitch did not fit (a yaw cut alone is not a saturation)
+        self.saturated = bool(np.abs(clipped - thrusts).max() > 1e-9 * hi)
         return np.sqrt(clipped / self.vehicle.thrust_coeff)

@@ -48,8 +48,7 @@ def read_rotor_spins(urdf_path: Path) -> dict[str, int]:
     """Spin direction of every rotor link from the URDF's ``<slam_uav_rotor>`` elements."""
     root = ET.parse(urdf_path).getroot()
     spins = {
-        el.get("link"): (1 if el.get("spin") == "ccw" else -1)
-        for el in root.iter("slam_uav_rotor")
+        el.get("link"): (1 if el.get("spin") == "ccw" else -1) for el in root.iter("slam_uav_rotor")
     }
     missing = [name for name in ROTOR_LINKS if name not in spins]
     if missing:
@@ -92,7 +91,10 @@ class Quadrotor:
         for link in [-1, *self.link_index.values()]:
             # pybullet's default damping would be a second, hidden drag model
             p.changeDynamics(
-                self.body_id, link, linearDamping=0.0, angularDamping=0.0,
+                self.body_id,
+                link,
+                linearDamping=0.0,
+                angularDamping=0.0,
                 physicsClientId=client_id,
             )
             p.setCollisionFilterGroupMask(
@@ -114,18 +116,19 @@ class Quadrotor:
             raise UserError("quadrotor.rotor_speed_max_rads must exceed rotor_speed_min_rads")
         self._alpha = 1.0 - math.exp(-self._dt / cfg.motor_time_constant_s)
         self._drag_f = [float(c) for c in cfg.linear_drag_n_per_mps]
-        self.rotor_speeds_rads = np.zeros(4)
-        self._rotor_cmd = np.zeros(4)
+        # armed on the ground: motors spin at idle until the first command
+        self.rotor_speeds_rads = np.full(4, cfg.rotor_speed_min_rads)
+        self._rotor_cmd = self.rotor_speeds_rads.copy()
         self._rotor_xyz_f = self.params.rotor_positions_body_m.tolist()
-        self._yaw_torque_f = (
-            -self.params.rotor_spin_ccw * cfg.torque_coeff_nm_per_rad2s2
-        ).tolist()
+        self._yaw_torque_f = (-self.params.rotor_spin_ccw * cfg.torque_coeff_nm_per_rad2s2).tolist()
 
     def link_offset(self, link_name: str) -> np.ndarray:
         """Fixed offset of a named child link from the centre of mass, body frame, m."""
         if link_name not in self.link_index:
             raise UserError(f"vehicle URDF has no link '{link_name}'")
-        info = p.getJointInfo(self.body_id, self.link_index[link_name], physicsClientId=self._client)
+        info = p.getJointInfo(
+            self.body_id, self.link_index[link_name], physicsClientId=self._client
+        )
         return np.array(info[14], dtype=float)
 
     @property
@@ -194,5 +197,9 @@ class Quadrotor:
         yaw_torque = sum(c * x for c, x in zip(self._yaw_torque_f, w2, strict=True))
         cw = self._cfg.angular_drag_nm_per_rads
         ox, oy, oz = state.angular_velocity_rps.tolist()
-        torque = (r02 * yaw_torque - cw * ox, r12 * yaw_torque - cw * oy, r22 * yaw_torque - cw * oz)
+        torque = (
+            r02 * yaw_torque - cw * ox,
+            r12 * yaw_torque - cw * oy,
+            r22 * yaw_torque - cw * oz,
+        )
         p.applyExternalTorque(body, -1, torque, world, physicsClientId=cid)

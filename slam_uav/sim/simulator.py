@@ -73,8 +73,12 @@ class Simulator:
         start = self.spec.starts[start_index]
         yaw = math.radians(start.yaw_deg)
         self.quad = Quadrotor(
-            cid, worlds_dir() / cfg.quadrotor.urdf, cfg.quadrotor, cfg.physics.rate_hz,
-            (start.x, start.y, 1.0), yaw,
+            cid,
+            worlds_dir() / cfg.quadrotor.urdf,
+            cfg.quadrotor,
+            cfg.physics.rate_hz,
+            (start.x, start.y, 1.0),
+            yaw,
         )
         # rest on the legs: lower the body until its lowest collision point touches the floor
         # (before the first step; after it the vehicle only moves by forces)
@@ -83,7 +87,9 @@ class Simulator:
             lowest = min(lowest, p.getAABB(self.quad.body_id, link, physicsClientId=cid)[0][2])
         z0 = 1.0 - lowest + 1e-3
         p.resetBasePositionAndOrientation(
-            self.quad.body_id, (start.x, start.y, z0), p.getQuaternionFromEuler((0, 0, yaw)),
+            self.quad.body_id,
+            (start.x, start.y, z0),
+            p.getQuaternionFromEuler((0, 0, yaw)),
             physicsClientId=cid,
         )
         rng = np.random.default_rng(seed)
@@ -92,8 +98,11 @@ class Simulator:
         self.lidar = Lidar(cid, cfg.lidar, lidar_rng)
         anchors = self.spec.anchors
         self.uwb = UwbRadio(
-            cid, cfg.uwb, [a.id for a in anchors],
-            np.array([a.position for a in anchors], dtype=float), uwb_rng,
+            cid,
+            cfg.uwb,
+            [a.id for a in anchors],
+            np.array([a.position for a in anchors], dtype=float),
+            uwb_rng,
         )
         self.sonar = Sonar(cid, cfg.sonar, sonar_rng)
         self.imu = Imu(cfg.imu, imu_rng, cfg.physics.gravity_mps2, hz)
@@ -154,8 +163,17 @@ class Simulator:
         contacts = p.getContactPoints(bodyA=self.quad.body_id, physicsClientId=cid)
         touched = frozenset(self._link_names.get(c[4], f"body{c[2]}") for c in contacts)
         return StepOutput(
-            step=k, t=t, truth=state, rotation=rot, scan=scan, uwb=uwb, altitude=altitude,
-            imu=imu, contacts=touched, lidar_origin_m=lidar_origin, uwb_tag_m=tag,
+            step=k,
+            t=t,
+            truth=state,
+            rotation=rot,
+            scan=scan,
+            uwb=uwb,
+            altitude=altitude,
+            imu=imu,
+            contacts=touched,
+            lidar_origin_m=lidar_origin,
+            uwb_tag_m=tag,
         )
 
     def close(self) -> None:

@@ -105,3 +105,13 @@ def test_velocity_command_body_frame_and_yaw_rate(vehicle):
     _, _, yaw, _ = fly(cid, quad, ctrl, lambda t: VelocityCommand(0.0, 0.0, 1.0, 0.5), 3.0)
     rate = np.diff(np.unwrap(yaw[-HZ:])).mean() * HZ
     assert rate == pytest.approx(0.5, abs=0.08)
+
+
+def test_large_yaw_demand_keeps_position_and_altitude(vehicle):
+    cid, quad, ctrl = vehicle
+    fly(cid, quad, ctrl, lambda t: PositionCommand(0.0, 0.0, 1.0, 0.0), 4.0)
+    _, xyz, yaw, cmds = fly(cid, quad, ctrl, lambda t: PositionCommand(0.0, 0.0, 1.0, 3.0), 5.0)
+    assert abs(np.unwrap(yaw)[-1] - 3.0) < 0.05
+    assert np.abs(xyz[:, 2] - 1.0).max() < 0.03
+    assert np.hypot(xyz[:, 0], xyz[:, 1]).max() < 0.05
+    assert not ctrl.saturated

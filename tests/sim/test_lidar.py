@@ -229,12 +229,18 @@ def test_segmented_cast_equals_one_full_length_cast():
         spec = load_world_spec("map2")
         load_world(cid, spec)
         base = LidarConfig(range_noise_std_m=0.0)
-        whole = Lidar(cid, base.model_copy(update={"first_segment_m": 0.0}), np.random.default_rng(0))
-        split = Lidar(cid, base.model_copy(update={"first_segment_m": 4.0}), np.random.default_rng(0))
+        whole = Lidar(
+            cid, base.model_copy(update={"first_segment_m": 0.0}), np.random.default_rng(0)
+        )
+        split = Lidar(
+            cid, base.model_copy(update={"first_segment_m": 4.0}), np.random.default_rng(0)
+        )
         rng = np.random.default_rng(7)
         for start in spec.starts:
             origin = np.array([start.x, start.y, 0.9])
-            rot = Rotation.from_euler("xyz", [*rng.uniform(-0.2, 0.2, 2), start.yaw_rad]).as_matrix()
+            rot = Rotation.from_euler(
+                "xyz", [*rng.uniform(-0.2, 0.2, 2), start.yaw_rad]
+            ).as_matrix()
             a, b = whole.cast(origin, rot), split.cast(origin, rot)
             assert np.array_equal(np.isinf(a), np.isinf(b))
             finite = np.isfinite(a)
