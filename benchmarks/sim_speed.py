@@ -26,6 +26,7 @@ import pybullet
 
 from slam_uav.config import Config
 from slam_uav.mission import git_commit, run_mission
+from slam_uav.sim.quadrotor import Quadrotor
 from slam_uav.sim.simulator import Simulator
 from slam_uav.sim.world_spec import load_world_spec
 
@@ -64,11 +65,12 @@ def physics_and_sensors(world: str, seconds: float) -> float:
 
 
 class Stopwatch:
-    """Wraps a pybullet function and accumulates the wall time spent inside it."""
+    """Wraps a function (of pybullet by default) and accumulates the wall time spent in it."""
 
-    def __init__(self, name: str) -> None:
+    def __init__(self, name: str, owner: object = pybullet) -> None:
         self.name = name
-        self.original = getattr(pybullet, name)
+        self.owner = owner
+        self.original = getattr(owner, name)
         self.total = 0.0
         self.calls = 0
 
@@ -83,11 +85,11 @@ class Stopwatch:
                 self.total += time.perf_counter() - t0
                 self.calls += 1
 
-        setattr(pybullet, self.name, timed)
+        setattr(self.owner, self.name, timed)
         return self
 
     def __exit__(self, *exc) -> None:
-        setattr(pybullet, self.name, self.original)
+        setattr(self.owner, self.name, self.original)
 
 
 def full_mission(world: str) -> dict:
@@ -96,6 +98,7 @@ def full_mission(world: str) -> dict:
         tempfile.TemporaryDirectory() as tmp,
         Stopwatch("stepSimulation") as steps,
         Stopwatch("rayTestBatch") as rays,
+        Stopwatch("apply_forces", Quadrotor) as forces,
     ):
         out = Path(tmp)
         t0 = time.perf_counter()
@@ -113,6 +116,8 @@ def full_mission(world: str) -> dict:
         "ray_calls": rays.calls,
         "other_s": other,
         "other_fraction": other / wall,
+        "forces_s": forces.total,
+        "other_without_forces_fraction": (other - forces.total) / wall,
         "completed": res["completed"],
         "collisions": res["collisions"],
         "rrd_mb": rrd_mb,
@@ -144,6 +149,10 @@ def main() -> int:
         f"  stepSimulation {m['physics_s']:.2f} s, rayTestBatch {m['rays_s']:.2f} s "
         f"({m['ray_calls']} calls), everything else {m['other_s']:.2f} s = "
         f"{100 * m['other_fraction']:.1f} % of wall time"
+    )
+    print(
+        f"  of which the rotor/drag force model (Quadrotor.apply_forces) {m['forces_s']:.2f} s; "
+        f"counting it as physics: {100 * m['other_without_forces_fraction']:.1f} %"
     )
     return 0
 

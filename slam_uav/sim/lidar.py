@@ -135,9 +135,9 @@ class Lidar:
         world frame). The returned ``ranges_m`` array is read-only."""
         r = self.cast(origin_world, rotation_world_from_sensor)
         noise = self._rng.standard_normal(self._cfg.beams)  # always drawn: fixed draw count
-        hit = np.isfinite(r)
-        r[hit] += self._cfg.range_noise_std_m * noise[hit]
-        np.clip(r, self._rmin, self._rmax, out=r, where=hit)
+        r += self._cfg.range_noise_std_m * noise  # inf stays inf
+        np.maximum(r, self._rmin, out=r)
+        r[(r > self._rmax) & (r < np.inf)] = self._rmax
         r.setflags(write=False)
         return LidarScan(
             t=float(t),
