@@ -137,6 +137,90 @@ class RecordingConfig(Section):
     path_rate_hz: float = Field(0.5, gt=0.0, le=240.0)
 
 
+class GridConfig(Section):
+    """Log-odds occupancy grid (grid.py); ROS values: -1 unknown, 0..100 occupancy."""
+
+    resolution_m: float = Field(0.05, gt=0.005, le=1.0)
+    log_odds_hit: float = Field(0.85, gt=0.0, le=10.0, description="added at a beam's endpoint")
+    log_odds_miss: float = Field(-0.4, lt=0.0, ge=-10.0, description="added along a beam")
+    log_odds_min: float = Field(-2.0, lt=0.0, ge=-50.0, description="clamp (lower)")
+    log_odds_max: float = Field(3.5, gt=0.0, le=50.0, description="clamp (upper)")
+    occupied_threshold: float = Field(0.65, gt=0.5, lt=1.0, description="probability: occupied")
+    free_threshold: float = Field(0.35, gt=0.0, lt=0.5, description="probability: free")
+    initial_size_m: float = Field(20.0, gt=1.0, le=1000.0, description="grows as needed")
+    max_update_range_m: float = Field(
+        30.0, gt=0.0, le=200.0, description="beams are integrated up to this range"
+    )
+
+
+class OdometryConfig(Section):
+    """KISS-ICP scan odometry on levelled 2D scans (slam/odometry.py)."""
+
+    voxel_size_m: float = Field(0.1, gt=0.01, le=2.0)
+    max_range_m: float = Field(30.0, gt=0.5, le=200.0)
+    min_range_m: float = Field(0.2, ge=0.0, le=10.0)
+    max_points_per_voxel: int = Field(20, ge=1, le=100)
+    floor_margin_m: float = Field(
+        0.15, ge=0.0, le=2.0, description="points this close to the floor (from the sonar) drop"
+    )
+    z_band_m: float = Field(
+        0.6,
+        gt=0.0,
+        le=5.0,
+        description="levelled points further than this from the scan plane drop",
+    )
+
+
+class KeyframeConfig(Section):
+    distance_m: float = Field(0.3, gt=0.0, le=10.0, description="new keyframe after this motion")
+    angle_deg: float = Field(10.0, gt=0.0, le=180.0, description="or after this rotation")
+    max_interval_s: float = Field(1.0, gt=0.0, le=60.0, description="or after this time")
+
+
+class FactorGraphConfig(Section):
+    """GTSAM iSAM2 pose graph: Pose2 keyframes, odometry and UWB range factors."""
+
+    odom_sigma_xy_m: float = Field(0.02, gt=0.0, le=10.0, description="per keyframe step")
+    odom_sigma_yaw_rad: float = Field(0.005, gt=0.0, le=1.0, description="per keyframe step")
+    odom_sigma_per_m: float = Field(
+        0.02, ge=0.0, le=1.0, description="extra xy sigma per metre of step"
+    )
+    range_sigma_m: float = Field(0.1, gt=0.0, le=10.0)
+    robust_kernel: str = Field("huber", pattern="^(huber|cauchy|tukey|none)$")
+    robust_k: float = Field(1.345, gt=0.0, le=100.0, description="kernel width in sigmas")
+    estimate_range_bias: bool = Field(False, description="one constant bias state per anchor")
+    range_bias_prior_sigma_m: float = Field(1.0, gt=0.0, le=100.0)
+    relinearize_threshold: float = Field(0.1, gt=0.0, le=10.0)
+    relinearize_skip: int = Field(10, ge=1, le=1000)
+    prior_sigma_xy_m: float = Field(0.5, gt=0.0, le=100.0)
+    prior_sigma_yaw_rad: float = Field(0.3, gt=0.0, le=10.0)
+
+
+class LoopClosureConfig(Section):
+    enabled: bool = True
+    search_radius_m: float = Field(2.0, gt=0.0, le=50.0)
+    min_keyframe_gap: int = Field(30, ge=1, le=100000, description="skip recent keyframes")
+    max_position_sigma_m: float = Field(1.0, gt=0.0, le=100.0, description="covariance gate")
+    min_fitness: float = Field(0.6, ge=0.0, le=1.0)
+    max_inlier_rmse_m: float = Field(0.08, gt=0.0, le=5.0)
+    max_correction_m: float = Field(0.5, gt=0.0, le=50.0, description="agreement with estimate")
+    max_correspondence_m: float = Field(0.3, gt=0.0, le=10.0)
+    sigma_xy_m: float = Field(0.05, gt=0.0, le=10.0)
+    sigma_yaw_rad: float = Field(0.01, gt=0.0, le=1.0)
+    min_interval_s: float = Field(2.0, ge=0.0, le=600.0, description="between attempts")
+
+
+class SlamConfig(Section):
+    odometry: OdometryConfig = Field(default_factory=OdometryConfig)
+    keyframes: KeyframeConfig = Field(default_factory=KeyframeConfig)
+    graph: FactorGraphConfig = Field(default_factory=FactorGraphConfig)
+    loop_closure: LoopClosureConfig = Field(default_factory=LoopClosureConfig)
+    rebuild_threshold_m: float = Field(
+        0.1, gt=0.0, le=10.0, description="rebuild the grid when a correction moves keyframes more"
+    )
+    grid_log_rate_hz: float = Field(0.5, ge=0.0, le=50.0, description="occupancy grid recording")
+
+
 class Config(Section):
     seed: int = Field(0, ge=0, le=2**32 - 1)
     physics: PhysicsConfig = Field(default_factory=PhysicsConfig)
@@ -148,6 +232,8 @@ class Config(Section):
     imu: ImuConfig = Field(default_factory=ImuConfig)
     mission: MissionConfig = Field(default_factory=MissionConfig)
     recording: RecordingConfig = Field(default_factory=RecordingConfig)
+    grid: GridConfig = Field(default_factory=GridConfig)
+    slam: SlamConfig = Field(default_factory=SlamConfig)
 
 
 def _read_file(path: Path) -> dict[str, Any]:
