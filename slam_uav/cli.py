@@ -127,6 +127,123 @@ def run_cmd(
     out_console.print(f"wrote {out_dir / 'results.json'}" + (f", {rrd_path}" if rrd_path else ""))
 
 
+bench_app = typer.Typer(no_args_is_help=True, help="Sweeps over worlds, seeds and variants.")
+app.add_typer(bench_app, name="bench")
+
+
+def _int_list(text: str, what: str) -> list[int]:
+    try:
+        return [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise UserError(
+            f"{what} must be a comma-separated list of integers, got '{text}'"
+        ) from None
+
+
+@bench_app.command("slam")
+def bench_slam_cmd(
+    worlds: Annotated[str, typer.Option(help="comma-separated world names")] = "map1,map2",
+    seeds: Annotated[str, typer.Option(help="comma-separated seeds")] = "0,1,2",
+    jobs: Annotated[int, typer.Option(help="worker processes [cores]")] = 0,
+    out: Annotated[Path, typer.Option(help="output folder")] = Path("runs/bench-slam"),
+    set_: Annotated[
+        list[str] | None, typer.Option("--set", help="config override for every run: key=value")
+    ] = None,
+) -> None:
+    """SLAM accuracy: odometry, trilateration, fused, fused + loop closures, heavy faults."""
+    import os
+
+    from slam_uav.bench.slam import run_sweep
+    from slam_uav.eval.slam_bench import (
+        VARIANTS,
+        rows_of,
+        table_markdown,
+        write_csv,
+        write_runs_json,
+    )
+    from slam_uav.mission import git_commit, prepare_output_dir
+    from slam_uav.sim.world_spec import load_world_spec
+    from slam_uav.viz.figures import plot_slam_errors
+
+    world_list = [w.strip() for w in worlds.split(",") if w.strip()]
+    for w in world_list:
+        load_world_spec(w)
+    seed_list = _int_list(seeds, "--seeds")
+    overrides = tuple(set_ or [])
+    load_config(None, list(overrides))  # validate before spawning anything
+    prepare_output_dir(out)
+    n_jobs = jobs if jobs > 0 else (os.cpu_count() or 1)
+    total = len(world_list) * len(seed_list) * len(VARIANTS)
+    progress = Progress(
+        TextColumn("[bold]bench slam"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TextColumn("{task.fields[last]}"),
+        TimeElapsedColumn(),
+        console=console,
+    )
+    with progress:
+        task = progress.add_task("bench", total=total, last="")
+
+        def done(case) -> None:
+            progress.update(task, advance=1, last=f"{case.world} seed {case.seed} {case.variant}")
+
+        runs = run_sweep(world_list, seed_list, n_jobs, overrides, done)
+    rows = [row for run in runs for row in rows_of(run)]
+    commit = git_commit()
+    write_csv(rows, out / "results.csv")
+    write_runs_json(runs, out / "runs.json")
+    table = table_markdown(rows, commit)
+    from slam_uav.io.atomic import atomic_write_text
+
+    atomic_write_text(out / "table.md", table)
+    plot_slam_errors(runs, out / "position_error.png")
+    out_console.print(table)
+    out_console.print(f"wrote {out}/results.csv, table.md, position_error.png, runs.json")
+
+
+replay_app = typer.Typer(no_args_is_help=True, help="The estimator on recorded datasets.")
+app.add_typer(replay_app, name="replay")
+
+
+@replay_app.command("plaza")
+def replay_plaza_cmd(
+    prefix: Annotated[
+        str, typer.Argument(help="dataset prefix, e.g. ../shared/datasets/plaza2/Plaza2")
+    ],
+    out: Annotated[Path | None, typer.Option(help="output folder [runs/replay-NAME]")] = None,
+) -> None:
+    """Range-only SLAM on a Plaza dataset (PREFIX_DR.txt, PREFIX_TD.txt, PREFIX_.mat)."""
+    import json
+
+    from slam_uav.mission import prepare_output_dir
+    from slam_uav.replay import run_plaza_replay
+
+    out_dir = out if out is not None else Path("runs") / f"replay-{Path(prefix).name}"
+    prepare_output_dir(out_dir)
+    progress = Progress(
+        TextColumn("[bold]replay"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} keyframes"),
+        TimeElapsedColumn(),
+        console=console,
+        disable=not console.is_terminal,
+        transient=True,
+    )
+    with progress:
+        task = progress.add_task("replay", total=None)
+
+        def report(done: int, total: int) -> None:
+            progress.update(task, completed=done, total=total)
+
+        res = run_plaza_replay(prefix, out_dir, progress=report)
+    table = Table(title=f"replay {prefix}", show_header=False)
+    for key in ("ate_rmse_m", "ate_online_rmse_m", "ate_dead_reckoning_rmse_m"):
+        table.add_row(key, json.dumps(res.get(key)))
+    out_console.print(table)
+    out_console.print(f"wrote {out_dir / 'results.json'}")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the typer app, turning user errors into one line and exit code 2."""
     command = typer.main.get_command(app)

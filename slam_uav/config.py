@@ -159,7 +159,7 @@ class OdometryConfig(Section):
     voxel_size_m: float = Field(0.1, gt=0.01, le=2.0)
     max_range_m: float = Field(30.0, gt=0.5, le=200.0)
     min_range_m: float = Field(0.2, ge=0.0, le=10.0)
-    max_points_per_voxel: int = Field(20, ge=1, le=100)
+    max_points_per_voxel: int = Field(10, ge=1, le=100)
     floor_margin_m: float = Field(
         0.15, ge=0.0, le=2.0, description="points this close to the floor (from the sonar) drop"
     )
@@ -211,6 +211,7 @@ class LoopClosureConfig(Section):
 
 
 class SlamConfig(Section):
+    enabled: bool = Field(True, description="run the estimator live in a mission")
     odometry: OdometryConfig = Field(default_factory=OdometryConfig)
     keyframes: KeyframeConfig = Field(default_factory=KeyframeConfig)
     graph: FactorGraphConfig = Field(default_factory=FactorGraphConfig)
@@ -219,6 +220,9 @@ class SlamConfig(Section):
         0.1, gt=0.0, le=10.0, description="rebuild the grid when a correction moves keyframes more"
     )
     grid_log_rate_hz: float = Field(0.5, ge=0.0, le=50.0, description="occupancy grid recording")
+    grid_every_n_scans: int = Field(
+        4, ge=1, le=1000, description="integrate every n-th scan (keyframe scans always)"
+    )
 
 
 class Config(Section):

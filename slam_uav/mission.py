@@ -30,9 +30,11 @@ from slam_uav import __version__
 from slam_uav.config import Config
 from slam_uav.errors import UserError
 from slam_uav.eval.collisions import CollisionCounter
+from slam_uav.eval.slam_metrics import slam_block
 from slam_uav.eval.trajectory import TrajectoryLog, path_length_m
 from slam_uav.eval.truth_map import clearance_field, min_clearance_along, truth_raster
 from slam_uav.io.atomic import atomic_write_text
+from slam_uav.io.map_server import write_map
 from slam_uav.io.tum import write_tum
 from slam_uav.nav.tour import TourFollower
 from slam_uav.sim.altitude_filter import AltitudeFilter
@@ -40,6 +42,7 @@ from slam_uav.sim.controller import FlightController, FlightState
 from slam_uav.sim.rate import RateTimer
 from slam_uav.sim.simulator import Simulator, StepOutput
 from slam_uav.sim.world_spec import WorldSpec, load_world_spec
+from slam_uav.slam.estimator import Estimator
 from slam_uav.types import Pose2, PoseEstimate, PositionCommand, Setpoint
 from slam_uav.viz.recorder import NullRecorder, RerunRecorder
 
@@ -56,6 +59,8 @@ class MissionOutcome:
     results: dict[str, Any]
     trajectory_gt: TrajectoryLog
     collision_events: list[tuple[float, str]] = field(default_factory=list)
+    estimator: Estimator | None = None
+    tag_offset_m: np.ndarray | None = None  # UWB tag mount, body frame (for evaluation)
 
 
 def tour_waypoints(spec: WorldSpec, start_index: int, clearance_m: float = 0.45) -> np.ndarray:
@@ -119,6 +124,14 @@ class Mission:
         self.recorder = recorder if recorder is not None else NullRecorder()
         self.progress = progress
 
+    def _make_estimator(self, sim: Simulator) -> Estimator:
+        """The live estimator, given what the vehicle knows: anchor positions and its mounts."""
+        anchors = {a.id: np.asarray(a.position, dtype=float) for a in self.spec.anchors}
+        quad = sim.quad
+        return Estimator(
+            self.cfg, anchors, quad.lidar_offset_m, quad.sonar_offset_m, quad.uwb_tag_offset_m
+        )
+
     def _make_nav(self, sim: Simulator) -> TourFollower:
         m = self.cfg.mission
         return TourFollower(
@@ -153,6 +166,7 @@ class Mission:
             initial_z_m=float(sim.state.position_m[2]),
         )
         nav = self._make_nav(sim)
+        estimator = self._make_estimator(sim) if cfg.slam.enabled else None
         collisions = CollisionCounter(self.spec_floor_links(sim))
         trajectory = TrajectoryLog()
         timers = {
@@ -163,6 +177,9 @@ class Mission:
             "scalars": RateTimer(cfg.recording.scalars_rate_hz, hz),
             "path": RateTimer(cfg.recording.path_rate_hz, hz),
             "progress": RateTimer(1.0, hz),
+            "grid": (
+                RateTimer(cfg.slam.grid_log_rate_hz, hz) if cfg.slam.grid_log_rate_hz > 0 else None
+            ),
         }
         rc = cfg.recording
         lidar_timer = RateTimer(rc.lidar_rate_hz, hz) if rc.lidar_rate_hz > 0 else None
@@ -195,6 +212,8 @@ class Mission:
                 altitude.predict(out.imu.specific_force_mps2, out.rotation, dt_imu)
             if out.altitude is not None:
                 altitude.update_sonar(out.altitude.range_m, out.rotation)
+            if estimator is not None:
+                feed_estimator(estimator, out)
             collisions.update(t, out.contacts, airborne)
             if timers["traj"].due(k):
                 trajectory.append(t, out.truth.position_m, out.truth.quaternion_xyzw)
@@ -234,7 +253,7 @@ class Mission:
                 max_rotor = max(max_rotor, float(omega.max()))
 
             frame = self._record(
-                out, timers, lidar_timer, uwb_timer, frame, trajectory, sim, altitude
+                out, timers, lidar_timer, uwb_timer, frame, trajectory, sim, altitude, estimator
             )
             if timers["progress"].due(k) and self.progress is not None:
                 wall = time.perf_counter() - wall_start
@@ -244,6 +263,15 @@ class Mission:
 
         wall = time.perf_counter() - wall_start
         sim_time = sim.t
+        slam, coverage = (None, None)
+        if estimator is not None:
+            slam, coverage = slam_block(
+                estimator,
+                trajectory,
+                sim.quad.uwb_tag_offset_m,
+                truth_raster(self.spec),
+                start.xy,
+            )
         results: dict[str, Any] = {
             "world": self.spec.name,
             "nav": self.nav_name,
@@ -253,13 +281,13 @@ class Mission:
             "reason": reason,
             "sim_time_s": round(sim_time, 6),
             "distance_m": round(path_length_m(trajectory.xyz), 4),
-            "coverage": None,
+            "coverage": coverage,
             "collisions": collisions.count,
             "stops": nav.waypoints_reached,
-            "ate_rmse_m": None,
+            "ate_rmse_m": None if slam is None else slam["ate_fused_m"],
             "wall_time_s": round(wall, 3),
             "real_time_factor": round(sim_time / wall, 3) if wall > 0 else None,
-            "slam": None,
+            "slam": slam,
             "localisation": "truth",
             "takeoff_time_s": None if takeoff_time is None else round(takeoff_time, 4),
             "max_rotor_speed_rads": round(max_rotor, 3),
@@ -270,7 +298,9 @@ class Mission:
             "version": __version__,
             "commit": git_commit(),
         }
-        return MissionOutcome(results, trajectory, collisions.events)
+        return MissionOutcome(
+            results, trajectory, collisions.events, estimator, sim.quad.uwb_tag_offset_m
+        )
 
     @staticmethod
     def spec_floor_links(sim: Simulator) -> list[str]:
@@ -286,15 +316,20 @@ class Mission:
             altitude_m=altitude.altitude_m,
         )
 
-    def _record(self, out, timers, lidar_timer, uwb_timer, frame, trajectory, sim, altitude) -> int:
+    def _record(
+        self, out, timers, lidar_timer, uwb_timer, frame, trajectory, sim, altitude, estimator
+    ) -> int:
         rec, k, t = self.recorder, out.step, out.t
         if not rec.enabled:
             return frame
         if timers["pose"].due(k):
             frame += 1
             rec.log_truth_pose(t, frame, out.truth.position_m, out.truth.quaternion_xyzw)
-            # no estimator yet: the estimated frame carries the truth so the scan is placed
-            rec.log_est_pose(t, frame, out.truth.position_m, out.truth.quaternion_xyzw)
+            if estimator is not None and estimator.initialised:
+                pos, quat = estimated_pose_3d(estimator)
+            else:  # nothing estimated yet: the estimated frame carries the truth
+                pos, quat = out.truth.position_m, out.truth.quaternion_xyzw
+            rec.log_est_pose(t, frame, pos, quat)
         if out.scan is not None and lidar_timer is not None and lidar_timer.due(k):
             rec.log_scan(t, frame, out.scan.points_sensor())
         if out.uwb is not None and out.uwb.ranges and uwb_timer is not None and uwb_timer.due(k):
@@ -313,15 +348,81 @@ class Mission:
             rec.log_scalars(t, frame, values)
         if timers["path"].due(k) and len(trajectory) > 1:
             rec.log_truth_path(t, trajectory.xyz[::PATH_DECIMATION], frame)
+            if estimator is not None and estimator.initialised:
+                record_estimator(rec, t, frame, estimator)
+        if (
+            estimator is not None
+            and estimator.initialised
+            and timers["grid"] is not None
+            and timers["grid"].due(k)
+        ):
+            grid = estimator.grid
+            rec.log_occupancy(t, frame, grid.values(), grid.origin_xy_m, grid.resolution_m)
         return frame
 
 
+def feed_estimator(est: Estimator, out: StepOutput) -> None:
+    """Hand the estimator this step's sensor messages (never the truth in ``out``)."""
+    if out.imu is not None:
+        est.on_imu(out.imu)
+    if out.altitude is not None:
+        est.on_altitude(out.altitude)
+    if out.uwb is not None:
+        est.on_uwb(out.uwb)
+    if out.scan is not None:
+        est.on_scan(out.scan)
+
+
+def _yaw_quaternions(yaw: np.ndarray) -> np.ndarray:
+    """(N, 4) xyzw quaternions of rotations about z."""
+    yaw = np.asarray(yaw, dtype=float)
+    q = np.zeros((*yaw.shape, 4))
+    q[..., 2] = np.sin(yaw / 2)
+    q[..., 3] = np.cos(yaw / 2)
+    return q
+
+
+def estimated_pose_3d(est: Estimator) -> tuple[np.ndarray, np.ndarray]:
+    """Estimated body position (x, y, sonar height) and its yaw-only quaternion."""
+    pose = est.current_pose()
+    return np.array([pose[0], pose[1], est.height_m]), _yaw_quaternions(pose[2])
+
+
+def record_estimator(rec, t: float, frame: int, est: Estimator) -> None:
+    """Keyframe path, loop-closure edges and the 3-sigma position ellipse."""
+    poses = est.graph.poses()
+    z = est.height_m if np.isfinite(est.height_m) else 0.0
+    pts = np.column_stack((poses[:, :2], np.full(len(poses), z)))
+    rec.log_est_path(t, pts, frame)
+    rec.log_keyframes(t, frame, pts)
+    index_of = {int(i): n for n, i in enumerate(est.graph.indices)}
+    edges = [
+        (pts[index_of[a]], pts[index_of[b]])
+        for a, b in est.log.loop_edges
+        if a in index_of and b in index_of
+    ]
+    rec.log_loop_closures(t, frame, np.array(edges).reshape(-1, 2, 3))
+    cov = est.estimate().covariance
+    if np.all(np.isfinite(cov)):
+        rec.log_covariance_ellipse(t, frame, pts[-1], cov[:2, :2])
+
+
 def write_outputs(outcome: MissionOutcome, out_dir: Path) -> None:
-    """results.json and trajectory_gt.tum, each written atomically."""
+    """results.json, the trajectories and the estimated map, each written atomically."""
     import json
 
     traj = outcome.trajectory_gt
     write_tum(out_dir / "trajectory_gt.tum", traj.t, traj.xyz, traj.quat_xyzw)
+    est = outcome.estimator
+    if est is not None and est.initialised and est.graph.num_keyframes:
+        poses = est.graph.poses()
+        heights = np.array([est.keyframe_height(int(i)) for i in est.graph.indices])
+        xyz = np.column_stack((poses[:, :2], heights))
+        write_tum(
+            out_dir / "trajectory_est.tum", est.graph.times(), xyz, _yaw_quaternions(poses[:, 2])
+        )
+        grid = est.grid
+        write_map(out_dir, grid.values(), grid.origin_xy_m, grid.resolution_m)
     atomic_write_text(out_dir / "results.json", json.dumps(outcome.results, indent=2) + "\n")
 
 

@@ -18,6 +18,10 @@ anchors:
   - {id: 1, position: [6.0, 0.125, 2.3]}
   - {id: 2, position: [7.875, 4.0, 0.6]}
   - {id: 3, position: [2.0, 4.875, 1.4]}
+  - {id: 4, position: [0.125, 3.71, 1.2]}
+  - {id: 5, position: [7.875, 1.29, 1.8]}
+  - {id: 6, position: [2.32, 0.125, 0.59]}
+  - {id: 7, position: [4.125, 3.25, 1.19]}
 starts:
   - {x: 1.5, y: 2.5, yaw_deg: 0}
   - {x: 1.0, y: 1.0, yaw_deg: 45}

@@ -146,6 +146,18 @@ class NullRecorder:
         corner, m; ``resolution_m`` the cell side, m. Log it at a low rate (it is big).
         """
 
+    def log_keyframes(self, t: float, frame: int, points_m: np.ndarray) -> None:
+        """Keyframe positions (K, 3), world frame, m -> ``world/est/keyframes``."""
+
+    def log_loop_closures(self, t: float, frame: int, segments_m: np.ndarray) -> None:
+        """Accepted loop-closure edges (E, 2, 3), world frame, m -> ``world/est/loop_closures``."""
+
+    def log_covariance_ellipse(
+        self, t: float, frame: int, center_m: np.ndarray, covariance_xy: np.ndarray
+    ) -> None:
+        """3-sigma ellipse of a 2x2 position covariance (m^2) at ``center_m`` (3,) ->
+        ``world/est/covariance``."""
+
     def log_nav(
         self,
         t: float,
@@ -378,6 +390,31 @@ class RerunRecorder(NullRecorder):
                 colormap=rr.components.Colormap.RvizMap,
             ),
         )
+
+    def log_keyframes(self, t: float, frame: int, points_m: np.ndarray) -> None:
+        self._stamp(t, frame)
+        pts = np.asarray(points_m, dtype=np.float32).reshape(-1, 3)
+        self._rec.log("world/est/keyframes", rr.Points3D(pts, radii=0.04, colors=EST_COLOR))
+
+    def log_loop_closures(self, t: float, frame: int, segments_m: np.ndarray) -> None:
+        self._stamp(t, frame)
+        seg = np.asarray(segments_m, dtype=np.float32).reshape(-1, 2, 3)
+        self._rec.log(
+            "world/est/loop_closures",
+            rr.LineStrips3D(seg, colors=(255, 140, 0, 255), radii=0.02),
+        )
+
+    def log_covariance_ellipse(
+        self, t: float, frame: int, center_m: np.ndarray, covariance_xy: np.ndarray
+    ) -> None:
+        self._stamp(t, frame)
+        vals, vecs = np.linalg.eigh(np.asarray(covariance_xy, dtype=float))
+        a = np.linspace(0.0, 2.0 * np.pi, 41)
+        unit = np.column_stack((np.cos(a), np.sin(a)))
+        ring = (unit * (3.0 * np.sqrt(np.clip(vals, 0.0, None)))) @ vecs.T
+        c = np.asarray(center_m, dtype=float)
+        pts = np.column_stack((ring + c[:2], np.full(len(ring), c[2]))).astype(np.float32)
+        self._rec.log("world/est/covariance", rr.LineStrips3D([pts], colors=EST_COLOR, radii=0.01))
 
     def log_nav(
         self,

@@ -101,10 +101,14 @@ def test_same_seed_same_run_other_seed_other_run(tmp_path: Path):
     a, b, c = (json.loads((o / "results.json").read_text()) for o in outs)
     for r in (a, b, c):
         assert all(np.isfinite(r[k]) for k in ("sim_time_s", "distance_m"))
-    volatile = {"wall_time_s", "real_time_factor"}
-    assert {k: v for k, v in a.items() if k not in volatile} == {
-        k: v for k, v in b.items() if k not in volatile
-    }
+    def stable(r: dict) -> dict:
+        """Everything but wall-clock timings."""
+        out = {k: v for k, v in r.items() if k not in {"wall_time_s", "real_time_factor"}}
+        out["slam"] = {k: v for k, v in r["slam"].items() if "_ms_" not in k}
+        return out
+
+    assert stable(a) == stable(b)
+    assert a["slam"]["keyframes"] > 10 and np.isfinite(a["slam"]["ate_fused_m"])
     ta = (outs[0] / "trajectory_gt.tum").read_bytes()
     assert ta == (outs[1] / "trajectory_gt.tum").read_bytes()
     assert ta != (outs[2] / "trajectory_gt.tum").read_bytes()  # sensor noise differs

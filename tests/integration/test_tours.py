@@ -24,7 +24,9 @@ def test_tour_from_every_start_keeps_clearance(world):
 @pytest.mark.slow
 @pytest.mark.parametrize("world", WORLDS)
 def test_flying_the_tour_never_touches_anything(world):
-    outcome = Mission(load_world_spec(world), "tour", 0, Config()).run()
+    cfg = Config()
+    cfg.slam.enabled = False  # this test is about flight; SLAM has its own tests
+    outcome = Mission(load_world_spec(world), "tour", 0, cfg).run()
     res = outcome.results
     assert res["completed"], res["reason"]
     assert res["collisions"] == 0, res["collision_events"]

@@ -1,0 +1,1 @@
+"""Sweeps: many missions in worker processes, results gathered for tables and figures."""

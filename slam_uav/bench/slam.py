@@ -1,0 +1,66 @@
+"""Runner of ``slam-uav bench slam``: the (world, seed, variant) missions in worker processes.
+
+See :mod:`slam_uav.eval.slam_bench` for the variants and the tables.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from typing import Any
+
+from slam_uav.eval.slam_bench import VARIANTS
+
+
+@dataclass(frozen=True)
+class Case:
+    world: str
+    seed: int
+    variant: str
+
+
+def run_case(case: Case, base_overrides: tuple[str, ...] = ()) -> dict[str, Any]:
+    """Fly one case in this process; returns its results and error series."""
+    from slam_uav.config import load_config
+    from slam_uav.eval.slam_metrics import error_series
+    from slam_uav.mission import Mission
+    from slam_uav.sim.world_spec import load_world_spec
+
+    cfg = load_config(None, [*base_overrides, f"seed={case.seed}", *VARIANTS[case.variant]])
+    spec = load_world_spec(case.world)
+    mission = Mission(spec, "tour", 0, cfg)
+    outcome = mission.run()
+    series = {}
+    if outcome.estimator is not None:
+        series = error_series(outcome.estimator, outcome.trajectory_gt, outcome.tag_offset_m)
+    return {"case": case.__dict__, "results": outcome.results, "series": series}
+
+
+def run_sweep(
+    worlds: list[str],
+    seeds: list[int],
+    jobs: int,
+    base_overrides: tuple[str, ...] = (),
+    on_done: Callable[[Case], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Every (world, seed, variant) case, in ``jobs`` worker processes (spawned, not forked)."""
+    cases = [Case(w, s, v) for w in worlds for s in seeds for v in VARIANTS]
+    runs: list[dict[str, Any]] = []
+    if jobs <= 1:
+        for case in cases:
+            runs.append(run_case(case, base_overrides))
+            if on_done:
+                on_done(case)
+    else:
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+            futures = {pool.submit(run_case, c, base_overrides): c for c in cases}
+            for fut in as_completed(futures):
+                runs.append(fut.result())
+                if on_done:
+                    on_done(futures[fut])
+    order = {(c.world, c.seed, c.variant): i for i, c in enumerate(cases)}
+    runs.sort(key=lambda r: order[(r["case"]["world"], r["case"]["seed"], r["case"]["variant"])])
+    return runs

@@ -1,0 +1,133 @@
+"""SLAM figures of a mission against ground truth (evaluation only).
+
+All ATEs are RMSEs of planar position in the world frame with **no alignment**: the estimator
+works in the anchors' (world) frame, so any offset is an error it made.
+
+* fused: the final iSAM2 keyframe poses;
+* online: each keyframe's estimate right after its own update (what the planner had);
+* odometry: KISS-ICP's body poses mapped into the world by the estimator's own initial
+  alignment (the same start as fused, then odometry only);
+* trilateration: the tag position from one epoch's ranges (the paper's localisation), against
+  the true tag position (body centre + rotated mount offset).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from slam_uav.eval.map_quality import coverage, map_precision_recall
+from slam_uav.eval.trajectory import TrajectoryLog
+from slam_uav.eval.trajectory_metrics import ate_rmse, rpe
+from slam_uav.eval.truth_map import TruthRaster
+from slam_uav.slam import se2
+from slam_uav.slam.estimator import Estimator
+
+RPE_DELTA_M = 1.0
+"""RPE is the RMSE of the displacement error over every 1 m of true travel."""
+
+
+def _round(x: float | None, digits: int = 4) -> float | None:
+    return None if x is None or not np.isfinite(x) else round(float(x), digits)
+
+
+def true_tag_xy(truth: TrajectoryLog, tag_offset_body_m: np.ndarray) -> np.ndarray:
+    """(N, 2) true tag positions at the truth samples."""
+    rot = Rotation.from_quat(truth.quat_xyzw).as_matrix()
+    return truth.xyz[:, :2] + (rot @ np.asarray(tag_offset_body_m, dtype=float))[:, :2]
+
+
+def _errors(t_est: np.ndarray, xy_est: np.ndarray, t_gt: np.ndarray, xy_gt: np.ndarray):
+    """Planar position error at the estimate's times (truth linearly interpolated), m."""
+    inside = (t_est >= t_gt[0]) & (t_est <= t_gt[-1])
+    t = t_est[inside]
+    gx = np.interp(t, t_gt, xy_gt[:, 0])
+    gy = np.interp(t, t_gt, xy_gt[:, 1])
+    return t, np.hypot(xy_est[inside, 0] - gx, xy_est[inside, 1] - gy)
+
+
+def error_series(
+    est: Estimator, truth: TrajectoryLog, tag_offset_body_m: np.ndarray
+) -> dict[str, tuple[list[float], list[float]]]:
+    """Position error over time of each estimate kind (for plots): name -> (t, error)."""
+    log, graph = est.log, est.graph
+    t_gt, xy_gt = truth.t, truth.xyz[:, :2]
+    out: dict[str, tuple[list[float], list[float]]] = {}
+    if est.initialised and graph.num_keyframes:
+        t, e = _errors(graph.times(), graph.poses()[:, :2], t_gt, xy_gt)
+        out["fused"] = (t.tolist(), e.tolist())
+        t, e = _errors(np.array(log.online_t), np.array(log.online_pose)[:, :2], t_gt, xy_gt)
+        out["online"] = (t.tolist(), e.tolist())
+        odom = se2.compose(est.odom_to_world, np.array(log.odom_pose))
+        t, e = _errors(np.array(log.odom_t)[::10], odom[::10, :2], t_gt, xy_gt)
+        out["odometry"] = (t.tolist(), e.tolist())
+    if log.trilat_t:
+        t, e = _errors(
+            np.array(log.trilat_t),
+            np.array(log.trilat_xy),
+            t_gt,
+            true_tag_xy(truth, tag_offset_body_m),
+        )
+        out["trilateration"] = (t.tolist(), e.tolist())
+    return out
+
+
+def slam_block(
+    est: Estimator,
+    truth: TrajectoryLog,
+    tag_offset_body_m: np.ndarray,
+    raster: TruthRaster,
+    start_xy: tuple[float, float],
+) -> tuple[dict[str, Any], float | None]:
+    """The ``slam`` block of results.json and the mission's coverage."""
+    log, graph = est.log, est.graph
+    t_gt, xy_gt = truth.t, truth.xyz[:, :2]
+    fused = online = odom = None
+    rpe_m = None
+    if est.initialised and graph.num_keyframes:
+        kf_t, kf_pose = graph.times(), graph.poses()
+        fused = ate_rmse(kf_t, kf_pose[:, :2], t_gt, xy_gt)
+        online = ate_rmse(np.array(log.online_t), np.array(log.online_pose)[:, :2], t_gt, xy_gt)
+        rpe_m = rpe(kf_t, kf_pose[:, :2], t_gt, xy_gt, delta=RPE_DELTA_M)["rmse"]
+        odom_world = se2.compose(est.odom_to_world, np.array(log.odom_pose))
+        odom = ate_rmse(np.array(log.odom_t), odom_world[:, :2], t_gt, xy_gt)
+    trilat = None
+    if log.trilat_t:
+        trilat = ate_rmse(
+            np.array(log.trilat_t),
+            np.array(log.trilat_xy),
+            t_gt,
+            true_tag_xy(truth, tag_offset_body_m),
+        )
+    grid = est.grid
+    values = grid.values()
+    precision, recall = map_precision_recall(
+        values, grid.origin_xy_m, grid.resolution_m, raster, start_xy
+    )
+    cov = coverage(values, grid.origin_xy_m, grid.resolution_m, raster, start_xy)
+    upd = np.array(graph.update_ms) if graph.update_ms else np.array([np.nan])
+    scan = np.array(log.scan_ms) if log.scan_ms else np.array([np.nan])
+    block = {
+        "ate_odometry_m": _round(odom),
+        "ate_trilateration_m": _round(trilat),
+        "ate_fused_m": _round(fused),
+        "ate_online_m": _round(online),
+        "rpe_m": _round(rpe_m),  # over RPE_DELTA_M of travel
+        "loop_closures": {
+            "accepted": log.loop_closures_accepted,
+            "rejected": log.loop_closures_rejected,
+        },
+        "map_precision": _round(precision),
+        "map_recall": _round(recall),
+        "isam_update_ms_median": _round(float(np.median(upd)), 3),
+        "isam_update_ms_p95": _round(float(np.percentile(upd, 95)), 3),
+        "scan_ms_median": _round(float(np.median(scan)), 3),
+        "scan_ms_p95": _round(float(np.percentile(scan, 95)), 3),
+        "keyframes": graph.num_keyframes,
+        "ranges": graph.num_ranges,
+        "grid_rebuilds": est.mapper.rebuilds,
+        "initialised_at_s": _round(log.online_t[0] if log.online_t else None, 3),
+    }
+    return block, _round(cov)

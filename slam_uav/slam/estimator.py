@@ -1,0 +1,351 @@
+"""The live estimator: sensor messages in, pose estimate and occupancy grid out.
+
+Pipeline per message (times are sim seconds, frames REP-103, poses ``(x, y, yaw)``):
+
+* IMU -> :class:`AttitudeFilter` (roll/pitch used to level scans and to place the tag's height).
+* Sonar -> height of the body centre above the floor: ``range * R22 - (R @ sonar_offset)_z``.
+* LIDAR -> levelled, floor/ceiling-filtered points -> KISS-ICP odometry (every scan) ->
+  keyframes (distance/angle/interval) -> a Pose2 node with an odometry between factor.
+* UWB -> buffered; when the keyframe after a range exists, the range is attached to the
+  keyframe nearest in time, with a lever arm = the tag offset plus the odometry motion between
+  that keyframe and the range's time (so a range taken between keyframes is modelled where it
+  was taken).
+* Before the graph exists the estimator flies on odometry and buffers ranges; once it has moved
+  ``INIT_DISTANCE_M`` the world-from-odometry transform is solved from the buffered ranges
+  (:mod:`slam_uav.slam.initializer`), never from ground truth.
+* After each keyframe: iSAM2 update, a rate-limited loop-closure attempt (open3d ICP against old
+  keyframes near the estimate), the grid rebuilt if the correction moved past keyframes.
+
+The estimator never reads the ``los`` flag of a range (that is the simulator's secret).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from slam_uav.config import Config
+from slam_uav.slam import se2
+from slam_uav.slam.attitude import AttitudeFilter
+from slam_uav.slam.factor_graph import PoseGraph
+from slam_uav.slam.initializer import align_odometry_to_anchors
+from slam_uav.slam.loop_closure import ScanStore, find_candidates, register_scans
+from slam_uav.slam.mapping import MapBuilder
+from slam_uav.slam.odometry import KeyframeSelector, ScanOdometry
+from slam_uav.slam.scan_filter import level_scan
+from slam_uav.slam.trilateration import trilaterate
+from slam_uav.types import Altitude, ImuSample, LidarScan, Pose2, PoseEstimate, UwbEpoch
+
+INIT_DISTANCE_M = 2.0
+"""Odometry path length flown before the world alignment is solved."""
+INIT_MIN_RANGES = 30
+
+
+@dataclass
+class _PendingRange:
+    t: float
+    anchor_id: int
+    range_m: float
+    tag_height_m: float
+
+
+@dataclass
+class EstimatorLog:
+    """What the estimator did, for evaluation and the recording (no ground truth in here)."""
+
+    odom_t: list[float] = field(default_factory=list)
+    odom_pose: list[np.ndarray] = field(default_factory=list)  # body pose in the odometry frame
+    trilat_t: list[float] = field(default_factory=list)
+    trilat_xy: list[np.ndarray] = field(default_factory=list)  # tag position, world frame
+    online_t: list[float] = field(default_factory=list)
+    online_pose: list[np.ndarray] = field(default_factory=list)  # keyframe right after its update
+    scan_ms: list[float] = field(default_factory=list)
+    loop_closures_accepted: int = 0
+    loop_closures_rejected: int = 0
+    loop_edges: list[tuple[int, int]] = field(default_factory=list)
+
+
+class Estimator:
+    """Fuses KISS-ICP odometry and UWB ranges in GTSAM iSAM2; keeps the occupancy grid."""
+
+    def __init__(
+        self,
+        cfg: Config,
+        anchors: dict[int, np.ndarray],
+        lidar_offset_body_m: np.ndarray,
+        sonar_offset_body_m: np.ndarray,
+        tag_offset_body_m: np.ndarray,
+        use_uwb: bool = True,
+        use_loop_closure: bool | None = None,
+    ) -> None:
+        self.cfg = cfg
+        s = cfg.slam
+        self.anchors = {int(k): np.asarray(v, dtype=float) for k, v in anchors.items()}
+        self._lidar_off = np.asarray(lidar_offset_body_m, dtype=float)
+        self._sonar_off = np.asarray(sonar_offset_body_m, dtype=float)
+        self._tag_off = np.asarray(tag_offset_body_m, dtype=float)
+        self._mount = np.array([self._lidar_off[0], self._lidar_off[1], 0.0])  # body->sensor
+        self.use_uwb = use_uwb
+        self.use_loop_closure = (
+            s.loop_closure.enabled if use_loop_closure is None else use_loop_closure
+        )
+        self.attitude = AttitudeFilter(gravity_mps2=cfg.physics.gravity_mps2)
+        self.odometry = ScanOdometry(s.odometry)
+        self.keyframes = KeyframeSelector(s.keyframes)
+        self.graph = PoseGraph(s.graph, self.anchors)
+        self.mapper = MapBuilder(cfg.grid)
+        self.scans = ScanStore()
+        self.log = EstimatorLog()
+        self.height_m = math.nan  # body centre above the floor, from the sonar
+        self.odom_to_world: np.ndarray | None = None  # (3,) once initialised
+        self._kf_odom: dict[int, np.ndarray] = {}  # keyframe index -> body pose, odometry frame
+        self._kf_t: dict[int, float] = {}
+        self._kf_height: dict[int, float] = {}
+        self._pending: list[_PendingRange] = []
+        self._init_ranges: list[tuple[float, np.ndarray, int, float, float]] = []
+        self._path_m = 0.0
+        self._last_odom: np.ndarray | None = None
+        self._last_lc_t = -math.inf
+        self._scan_count = 0
+        self._latest_t = 0.0
+        self._cov_cache: tuple[int, np.ndarray] = (-1, np.full((3, 3), np.nan))
+
+    # ------------------------------------------------------------------ message handlers
+
+    def on_imu(self, imu: ImuSample) -> None:
+        self.attitude.update(imu)
+
+    def on_altitude(self, msg: Altitude) -> None:
+        if not math.isfinite(msg.range_m):
+            return
+        rot = self.attitude.rotation_level()
+        if rot[2, 2] < 0.5:
+            return
+        self.height_m = msg.range_m * rot[2, 2] - float(rot[2] @ self._sonar_off)
+
+    def on_uwb(self, epoch: UwbEpoch) -> None:
+        if not self.use_uwb or not epoch.ranges or not math.isfinite(self.height_m):
+            return
+        tag_z = self.height_m + float(self.attitude.rotation_level()[2] @ self._tag_off)
+        for r in epoch.ranges:
+            if r.anchor_id in self.anchors:
+                self._pending.append(_PendingRange(epoch.t, r.anchor_id, r.range_m, tag_z))
+        if len(epoch.ranges) >= 3:
+            ids = [r.anchor_id for r in epoch.ranges if r.anchor_id in self.anchors]
+            if len(ids) >= 3:
+                pos = np.array([self.anchors[i] for i in ids])
+                rng = np.array([r.range_m for r in epoch.ranges if r.anchor_id in self.anchors])
+                xy, _, _ = trilaterate(pos, rng, tag_z)
+                self.log.trilat_t.append(epoch.t)
+                self.log.trilat_xy.append(xy)
+
+    def on_scan(self, scan: LidarScan) -> None:
+        t0 = time.perf_counter()
+        self._latest_t = scan.t
+        rot = self.attitude.rotation_level()
+        lidar_h = (
+            self.height_m + float(rot[2] @ self._lidar_off)
+            if math.isfinite(self.height_m)
+            else None
+        )
+        pts = level_scan(scan, rot, lidar_h, self.cfg.slam.odometry)
+        sensor_pose = self.odometry.register(pts)
+        body = se2.compose(sensor_pose, se2.inverse(self._mount))
+        self.log.odom_t.append(scan.t)
+        self.log.odom_pose.append(body)
+        if self._last_odom is not None:
+            self._path_m += float(np.hypot(*(body[:2] - self._last_odom[:2])))
+        self._last_odom = body
+        points_body = se2.transform_points(self._mount, pts[:, :2]) if len(pts) else pts[:, :2]
+
+        kf = self.keyframes.update(scan.t, body)
+        if kf is not None:
+            self._kf_odom[kf.index] = body
+            self._kf_t[kf.index] = scan.t
+            self._kf_height[kf.index] = self.height_m
+            self.scans.add(kf.index, points_body)
+            self._on_keyframe(kf.index, kf.relative)
+        self._scan_count += 1
+        every = max(1, self.cfg.slam.grid_every_n_scans)
+        if self.initialised and (kf is not None or self._scan_count % every == 0):
+            pose = self.current_pose()
+            self.mapper.integrate(pose, points_body)
+            if kf is not None:
+                self.mapper.note_keyframe(kf.index, pose)
+        self.log.scan_ms.append((time.perf_counter() - t0) * 1e3)
+
+    # ------------------------------------------------------------------ keyframes and graph
+
+    @property
+    def initialised(self) -> bool:
+        return self.odom_to_world is not None
+
+    def _odom_at(self, t: float) -> np.ndarray:
+        """Body pose in the odometry frame at time ``t``, interpolated between scans."""
+        ts = self.log.odom_t
+        i = int(np.searchsorted(ts, t))
+        if i <= 0:
+            return self.log.odom_pose[0]
+        if i >= len(ts):
+            return self.log.odom_pose[-1]
+        a, b = self.log.odom_pose[i - 1], self.log.odom_pose[i]
+        w = (t - ts[i - 1]) / max(ts[i] - ts[i - 1], 1e-9)
+        d = se2.between(a, b)
+        return se2.compose(a, w * d)
+
+    def _tag_xy_in(self, kf_index: int, t: float) -> np.ndarray:
+        """The tag's position at time ``t`` in keyframe ``kf_index``'s body frame."""
+        rel = se2.between(self._kf_odom[kf_index], self._odom_at(t))
+        return se2.transform_points(rel, self._tag_off[None, :2])[0]
+
+    def _on_keyframe(self, index: int, relative: np.ndarray | None) -> None:
+        if not self.initialised:
+            self._try_initialise(index)
+            return
+        self.graph.add_keyframe(index, self._kf_t[index], relative)
+        self._attach_ranges(index)
+        self.graph.update()
+        pose = self.graph.pose(index)
+        self.log.online_t.append(self._kf_t[index])
+        self.log.online_pose.append(pose)
+        if self.use_loop_closure:
+            self._try_loop_closure(index)
+        self._maybe_rebuild(index)
+
+    def _attach_ranges(self, newest: int) -> None:
+        """Attach buffered ranges taken up to keyframe ``newest`` to the nearest keyframe."""
+        t_new = self._kf_t[newest]
+        prev = newest - 1 if (newest - 1) in self._kf_t else newest
+        keep: list[_PendingRange] = []
+        for r in self._pending:
+            if r.t > t_new:
+                keep.append(r)
+                continue
+            k = prev if abs(r.t - self._kf_t[prev]) < abs(r.t - t_new) else newest
+            self.graph.add_range(k, r.anchor_id, r.range_m, r.tag_height_m, self._tag_xy_in(k, r.t))
+        self._pending = keep
+
+    def _try_initialise(self, index: int) -> None:
+        """Solve the world alignment once the odometry has flown far enough."""
+        for r in self._pending:
+            tag = se2.transform_points(self._odom_at(r.t), self._tag_off[None, :2])[0]
+            self._init_ranges.append((r.t, tag, r.anchor_id, r.range_m, r.tag_height_m))
+        self._pending = []
+        if self._path_m < INIT_DISTANCE_M or len(self._init_ranges) < INIT_MIN_RANGES:
+            return
+        tag_xy = np.array([x[1] for x in self._init_ranges])
+        anchors = np.array([self.anchors[x[2]] for x in self._init_ranges])
+        ranges = np.array([x[3] for x in self._init_ranges])
+        heights = np.array([x[4] for x in self._init_ranges])
+        sigma = self.cfg.slam.graph.range_sigma_m
+        fit = align_odometry_to_anchors(tag_xy, heights, anchors, ranges, sigma)
+        self.odom_to_world = fit.transform
+        self._seed_graph(fit)
+
+    def _seed_graph(self, fit) -> None:
+        """Put the keyframes flown so far into the graph, in the world frame, with their ranges."""
+        indices = sorted(self._kf_odom)
+        first = indices[0]
+        world = se2.compose(self.odom_to_world, self._kf_odom[first])
+        # the alignment's own covariance assumes Gaussian ranges; NLOS makes it optimistic, so
+        # the prior is kept loose and later ranges may still move the start
+        sig = 3.0 * np.sqrt(np.clip(np.diag(fit.covariance), 1e-6, None))
+        sig = np.maximum(sig, [0.2, 0.2, 0.1])
+        self.graph.add_first_pose(self._kf_t[first], world, sig, index=first)
+        for a, b in zip(indices[:-1], indices[1:], strict=True):
+            self.graph.add_keyframe(
+                b, self._kf_t[b], se2.between(self._kf_odom[a], self._kf_odom[b])
+            )
+        for t, _, anchor, rng, h in self._init_ranges:
+            k = min(indices, key=lambda i: abs(self._kf_t[i] - t))
+            self.graph.add_range(k, anchor, rng, h, self._tag_xy_in(k, t))
+        self._init_ranges = []
+        self.graph.update()
+        poses = self.graph.poses()
+        for i, pose in zip(indices, poses, strict=True):
+            self.log.online_t.append(self._kf_t[i])
+            self.log.online_pose.append(pose)
+            self.mapper.integrate(pose, self.scans.get(i).points_xy)
+            self.mapper.note_keyframe(i, pose)
+
+    def _try_loop_closure(self, index: int) -> None:
+        lc = self.cfg.slam.loop_closure
+        t = self._kf_t[index]
+        if t - self._last_lc_t < lc.min_interval_s or index < lc.min_keyframe_gap:
+            return
+        indices = self.graph.indices
+        poses = self.graph.poses()
+        current = poses[-1]
+        old = indices <= index - lc.min_keyframe_gap
+        if not old.any():
+            return
+        near = np.hypot(*(poses[old, :2] - current[:2]).T) <= lc.search_radius_m
+        if not near.any():
+            return
+        cov = self.graph.covariance(index)
+        candidates = find_candidates(index, current, cov, poses, lc)
+        if not candidates:
+            return
+        self._last_lc_t = t
+        target = candidates[0]
+        guess = se2.between(poses[int(np.flatnonzero(indices == target)[0])], current)
+        res = register_scans(
+            self.scans.get(index).points_xy, self.scans.get(target).points_xy, guess, lc
+        )
+        if not res.accepted:
+            self.log.loop_closures_rejected += 1
+            return
+        self.graph.add_loop_closure(
+            target, index, res.delta, np.array([lc.sigma_xy_m, lc.sigma_xy_m, lc.sigma_yaw_rad])
+        )
+        self.graph.update()
+        self.log.loop_closures_accepted += 1
+        self.log.loop_edges.append((target, index))
+        self._maybe_rebuild(index, force_check=True)
+
+    def _maybe_rebuild(self, index: int, force_check: bool = False) -> None:
+        if not force_check and index % 10:
+            return
+        indices, poses = self.graph.indices, self.graph.poses()
+        if self.mapper.max_shift_m(indices, poses) > self.cfg.slam.rebuild_threshold_m:
+            self.mapper.rebuild(indices, poses, self.scans)
+
+    # ------------------------------------------------------------------ outputs
+
+    def current_pose(self) -> np.ndarray:
+        """Body pose (x, y, yaw) now: the newest keyframe's estimate plus odometry since."""
+        if self._last_odom is None:
+            return np.zeros(3)
+        if not self.initialised:
+            return self._last_odom.copy()
+        last = max(self._kf_odom)  # after initialisation every keyframe is in the graph
+        kf_pose = self.graph.pose(last)
+        return se2.compose(kf_pose, se2.between(self._kf_odom[last], self._last_odom))
+
+    def estimate(self) -> PoseEstimate:
+        """What planning may know: the current planar pose, its covariance, the altitude."""
+        pose = self.current_pose()
+        cov = np.full((3, 3), np.nan)
+        if self.initialised and self.graph.num_keyframes:
+            last = max(self._kf_odom)
+            if self._cov_cache[0] != last:  # marginals are not free: once per keyframe
+                self._cov_cache = (last, self.graph.covariance(last))
+            cov = self._cov_cache[1]
+        return PoseEstimate(
+            t=self._latest_t,
+            pose=Pose2(float(pose[0]), float(pose[1]), float(pose[2])),
+            covariance=cov,
+            altitude_m=self.height_m,
+        )
+
+    def keyframe_height(self, index: int) -> float:
+        """Sonar height of the body centre when keyframe ``index`` was made, m (nan unknown)."""
+        h = self._kf_height.get(index, math.nan)
+        return h if math.isfinite(h) else 0.0
+
+    @property
+    def grid(self):
+        return self.mapper.grid

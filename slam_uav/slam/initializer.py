@@ -1,0 +1,115 @@
+"""First world pose from UWB ranges and odometry (no ground truth, no known heading).
+
+A single trilateration fixes the position but not the heading. So the estimator flies on
+odometry for a few metres while it buffers ranges, then solves for the planar transform
+``T_world_odom = (x0, y0, theta0)`` that best explains every buffered range:
+
+    r_i ≈ || (T_world_odom ∘ p_odom(t_i)) ⊕ z_tag(t_i) − a_i ||
+
+where ``p_odom(t_i)`` is the tag's position in the odometry frame at the range's time. The
+problem is solved with a robust loss (soft-L1, NLOS ranges are biased) from several heading
+hypotheses; the one with the lowest cost wins and its spread against the runner-up tells
+whether the heading is resolved.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+
+@dataclass(frozen=True)
+class InitialAlignment:
+    """Result of :func:`align_odometry_to_anchors`."""
+
+    transform: np.ndarray  # (3,) x0, y0 (m), theta0 (rad): world from odometry frame
+    covariance: np.ndarray  # (3, 3) from the robust Gauss-Newton Hessian at the optimum
+    rms_residual_m: float
+    cost_ratio: float  # best cost / second-best distinct minimum (small: unambiguous)
+    ranges_used: int
+
+
+def _residuals(params, tag_xy_odom, tag_z, anchors, ranges):
+    x0, y0, th = params
+    c, s = np.cos(th), np.sin(th)
+    wx = x0 + c * tag_xy_odom[:, 0] - s * tag_xy_odom[:, 1]
+    wy = y0 + s * tag_xy_odom[:, 0] + c * tag_xy_odom[:, 1]
+    d = np.sqrt(
+        (wx - anchors[:, 0]) ** 2 + (wy - anchors[:, 1]) ** 2 + (tag_z - anchors[:, 2]) ** 2
+    )
+    return d - ranges
+
+
+def align_odometry_to_anchors(
+    tag_xy_odom: np.ndarray,
+    tag_z_m: np.ndarray,
+    anchor_xyz: np.ndarray,
+    ranges_m: np.ndarray,
+    range_sigma_m: float,
+    headings: int = 12,
+) -> InitialAlignment:
+    """Solve ``T_world_odom`` from ranges taken along an odometry path.
+
+    Args:
+        tag_xy_odom: (N, 2) tag position in the odometry frame at each range's time, m.
+        tag_z_m: (N,) tag height above the floor at each range's time, m.
+        anchor_xyz: (N, 3) position of the anchor each range went to, world frame, m.
+        ranges_m: (N,) measured ranges, m.
+        range_sigma_m: range noise, sets the robust loss scale.
+        headings: number of evenly spaced initial heading hypotheses.
+    """
+    tag_xy_odom = np.asarray(tag_xy_odom, dtype=float)
+    n = len(ranges_m)
+    if n < 6:
+        raise ValueError(f"need at least 6 ranges to align, got {n}")
+    centre = anchor_xyz[:, :2].mean(axis=0)
+    solutions = []
+    for th in np.linspace(-np.pi, np.pi, headings, endpoint=False):
+        c, s = np.cos(th), np.sin(th)
+        mean_tag = tag_xy_odom.mean(axis=0)
+        start = np.array(
+            [
+                centre[0] - (c * mean_tag[0] - s * mean_tag[1]),
+                centre[1] - (s * mean_tag[0] + c * mean_tag[1]),
+                th,
+            ]
+        )
+        sol = least_squares(
+            _residuals,
+            start,
+            args=(tag_xy_odom, tag_z_m, anchor_xyz, ranges_m),
+            loss="soft_l1",
+            f_scale=2.0 * range_sigma_m,
+            method="trf",
+        )
+        solutions.append(sol)
+    solutions.sort(key=lambda s: s.cost)
+    best = solutions[0]
+    x = best.x.copy()
+    x[2] = (x[2] + np.pi) % (2 * np.pi) - np.pi
+    # the runner-up: the best solution that is a genuinely different minimum
+    other = next(
+        (
+            s
+            for s in solutions[1:]
+            if np.hypot(*(s.x[:2] - best.x[:2])) > 0.5
+            or abs((s.x[2] - best.x[2] + np.pi) % (2 * np.pi) - np.pi) > 0.2
+        ),
+        None,
+    )
+    ratio = float(best.cost / other.cost) if other is not None and other.cost > 0 else 0.0
+    jac = best.jac
+    try:
+        cov = np.linalg.inv(jac.T @ jac) * range_sigma_m**2
+    except np.linalg.LinAlgError:
+        cov = np.diag([1.0, 1.0, 1.0])
+    res = _residuals(best.x, tag_xy_odom, tag_z_m, anchor_xyz, ranges_m)
+    return InitialAlignment(
+        transform=x,
+        covariance=cov,
+        rms_residual_m=float(np.sqrt(np.mean(res**2))),
+        cost_ratio=ratio,
+        ranges_used=n,
+    )
