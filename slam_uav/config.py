@@ -220,6 +220,12 @@ class SlamConfig(Section):
         0.1, gt=0.0, le=10.0, description="rebuild the grid when a correction moves keyframes more"
     )
     grid_log_rate_hz: float = Field(0.5, ge=0.0, le=50.0, description="occupancy grid recording")
+    range_gate_sigmas: float = Field(
+        3.0,
+        ge=0.0,
+        le=100.0,
+        description="drop ranges this many combined sigmas from the prediction (0: keep all)",
+    )
     grid_every_n_scans: int = Field(
         4, ge=1, le=1000, description="integrate every n-th scan (keyframe scans always)"
     )

@@ -367,10 +367,10 @@ def feed_estimator(est: Estimator, out: StepOutput) -> None:
         est.on_imu(out.imu)
     if out.altitude is not None:
         est.on_altitude(out.altitude)
+    if out.scan is not None:  # before UWB: a range then finds the odometry at its own time
+        est.on_scan(out.scan)
     if out.uwb is not None:
         est.on_uwb(out.uwb)
-    if out.scan is not None:
-        est.on_scan(out.scan)
 
 
 def _yaw_quaternions(yaw: np.ndarray) -> np.ndarray:

@@ -60,6 +60,13 @@ class ReplayOptions:
     * ``heading_hypotheses`` 12 (30 degree spacing) and ``heading_refine`` 3: every heading
       is scored by a robust trilateration along the window; the best three are solved as a
       pose graph over the window and the lowest graph cost wins.
+    * ``heading_score_loss_m`` 1: the soft-L1 scale of that scoring, which sees uncalibrated
+      ranges; 1 m lets a few metres of calibration error count smoothly instead of flatly.
+      It only ranks hypotheses: the pose-graph solve of the best three decides.
+    * ``relinearize_window`` 100 keyframes: older keyframes keep their linearisation point in
+      iSAM2 (still optimised), which bounds the update time (see
+      :class:`~slam_uav.slam.factor_graph.PoseGraph`); the final batch smoothing relinearises
+      everything. 100 keyframes (~50 m) is far beyond where a new range moves a pose.
     * ``calibrate_range_sigma`` True: a dataset's radio noise is not known beforehand; the
       main graph uses ``max(cfg.range_sigma_m, 1.4826 * MAD)`` of the window solution's range
       residuals (a robust standard deviation), so a noisy radio is not over-trusted against
@@ -75,7 +82,9 @@ class ReplayOptions:
     init_stationary_m: float = 0.3
     heading_hypotheses: int = 12
     heading_refine: int = 3
+    heading_score_loss_m: float = 1.0
     calibrate_range_sigma: bool = True
+    relinearize_window: int | None = 100
 
 
 def default_config() -> FactorGraphConfig:
@@ -289,7 +298,7 @@ def initial_pose(
         raise UserError("too few ranges in the start window to initialise the pose")
     stationary = _stationary_fix(plan, path, anchors, opts)
     last_step = int(np.searchsorted(plan.kf_t, t_end, side="right")) - 1
-    scored = _score_headings(plan, path, anchors, in_window, opts.heading_hypotheses)
+    scored = _score_headings(plan, path, anchors, in_window, opts)
     best: tuple[float, np.ndarray, np.ndarray, float] | None = None
     costs: dict[float, float] = {}
     for heading, xy in scored[: opts.heading_refine]:
@@ -342,20 +351,20 @@ def _score_headings(
     path: OdometryPath,
     anchors: dict[int, np.ndarray],
     in_window: np.ndarray,
-    count: int,
+    opts: ReplayOptions,
 ) -> list[tuple[float, np.ndarray]]:
     """Heading hypotheses sorted by robust misfit: ``[(heading, start xy), ...]``."""
     q = path.xy_at(plan.range_t[in_window])  # tag positions in the odometry frame
     a = np.array([anchors[j] for j in plan.range_beacon[in_window]])
     r = plan.range_m[in_window]
     results = []
+    count = opts.heading_hypotheses
     for heading in np.arange(count) * (2.0 * np.pi / count):
         c, s = np.cos(heading), np.sin(heading)
         shifted = a.copy()
         shifted[:, 0] -= c * q[:, 0] - s * q[:, 1]
         shifted[:, 1] -= s * q[:, 0] + c * q[:, 1]
-        # loose loss scale: the radios' calibration errors are not estimated here
-        sol = trilaterate(shifted, r, 0.0, loss_scale_m=1.0)
+        sol = trilaterate(shifted, r, 0.0, loss_scale_m=opts.heading_score_loss_m)
         results.append((sol.rms_residual, float(heading), sol.xy))
     results.sort(key=lambda x: x[0])
     return [(h, xy) for _, h, xy in results]
@@ -377,6 +386,7 @@ def _window_graph(
         anchors,
         estimate_range_scale=opts.estimate_range_scale,
         range_scale_prior_sigma=opts.range_scale_prior_sigma,
+        relinearize_window=opts.relinearize_window,
     )
 
 
@@ -465,24 +475,11 @@ def _results(
     gt = data.ground_truth
     t_gt, xy_gt = gt[:, 0], gt[:, 1:3]
     drp = data.dead_reckoning
-    own_dr = compose(
-        _odometry_origin(init.pose, plan), path.pose
-    )  # our integration, from our start
+    own_dr = compose(_odometry_origin(init.pose, plan), path.pose)  # from our start estimate
     res = graph.residuals(smoothed=True)
     err_s, _ = position_errors(plan.kf_t, smoothed, t_gt, xy_gt)
-    start_err = float(
-        np.hypot(
-            *(
-                init.pose[:2]
-                - np.array(
-                    [
-                        np.interp(plan.kf_t[0], t_gt, xy_gt[:, 0]),
-                        np.interp(plan.kf_t[0], t_gt, xy_gt[:, 1]),
-                    ]
-                )
-            )
-        )
-    )
+    t0 = float(plan.kf_t[0])
+    start_err = _error_at(init.pose[:2], t0, t_gt, xy_gt)
     beacons = sorted(data.beacons)
     return {
         "dataset": str(data.prefix),
@@ -502,6 +499,9 @@ def _results(
         "start_stationary_trilateration_xy": (
             None if init.stationary_xy is None else init.stationary_xy.tolist()
         ),
+        "start_stationary_trilateration_error_m": (
+            None if init.stationary_xy is None else _error_at(init.stationary_xy, t0, t_gt, xy_gt)
+        ),
         "heading_hypothesis_costs": {f"{h:.4f}": c for h, c in init.heading_costs.items()},
         "init_window_keyframes": init.window_keyframes,
         "init_window_range_sigma_m": init.range_sigma_m,
@@ -519,8 +519,17 @@ def _results(
         "config": cfg.model_dump(),
         "options": asdict(opts),
         "evaluation": "planar position RMSE against GT interpolated at the keyframe times, "
-        "no alignment; online = each keyframe's iSAM2 estimate right after its own update",
+        "no alignment; online = each keyframe's iSAM2 estimate right after its own update "
+        "(the start prior comes from the init window's solve: an initialisation delay of "
+        "init_window_m of travel)",
+        "trajectory_gt_heading": "GT's own heading convention (differs from the estimate's)",
     }
+
+
+def _error_at(xy: np.ndarray, t: float, t_gt: np.ndarray, xy_gt: np.ndarray) -> float:
+    """Planar distance (m) from ``xy`` to the ground truth interpolated at time ``t``."""
+    truth = np.array([np.interp(t, t_gt, xy_gt[:, 0]), np.interp(t, t_gt, xy_gt[:, 1])])
+    return float(np.hypot(*(np.asarray(xy)[:2] - truth)))
 
 
 def _odometry_origin(start_pose: np.ndarray, plan: ReplayPlan) -> np.ndarray:

@@ -14,6 +14,7 @@ import pytest
 from scipy.io import savemat
 
 from slam_uav.errors import UserError
+from slam_uav.eval.trajectory_metrics import ate_rmse, rpe
 from slam_uav.io.plaza import plaza_paths
 from slam_uav.io.tum import read_tum
 from slam_uav.replay import ReplayOptions, integrate_odometry, run_plaza_replay
@@ -21,6 +22,30 @@ from slam_uav.replay import ReplayOptions, integrate_odometry, run_plaza_replay
 ROOT = Path(__file__).resolve().parents[1]
 PLAZA2 = ROOT.parent / "shared" / "datasets" / "plaza2" / "Plaza2"
 BEACONS = {0: (0.0, 0.0), 1: (40.0, -5.0), 5: (45.0, 35.0), 6: (-5.0, 30.0)}
+
+
+def test_ate_interpolates_ground_truth_and_never_aligns():
+    t_gt = np.array([0.0, 10.0])
+    xy_gt = np.array([[0.0, 0.0], [10.0, 0.0]])
+    t = np.array([2.5, 5.0, 7.5, 20.0])  # the last sample is outside the truth: left out
+    on_truth = np.column_stack((t, np.zeros(4)))
+    assert ate_rmse(t, on_truth, t_gt, xy_gt) == pytest.approx(0.0, abs=1e-12)
+    shifted = on_truth + [3.0, 4.0]
+    assert ate_rmse(t, shifted, t_gt, xy_gt) == pytest.approx(5.0)
+    with pytest.raises(ValueError):
+        ate_rmse(np.array([20.0]), np.zeros((1, 2)), t_gt, xy_gt)
+
+
+def test_rpe_ignores_a_constant_offset_and_sees_drift():
+    t = np.linspace(0.0, 100.0, 101)
+    truth = np.column_stack((t, np.zeros_like(t)))  # 1 m/s along x
+    offset = truth + [5.0, -2.0]
+    assert rpe(t, offset, t, truth, 10.0)["rmse"] == pytest.approx(0.0, abs=1e-9)
+    drift = truth * [1.02, 1.0]  # 2 % scale error: 0.2 m per 10 m
+    stats = rpe(t, drift, t, truth, 10.0, by="distance")
+    assert stats["rmse"] == pytest.approx(0.2, rel=1e-6) and stats["count"] == 91
+    assert rpe(t, drift, t, truth, 5.0, by="time")["mean"] == pytest.approx(0.1, rel=1e-6)
+    assert rpe(t, drift, t, truth, 1000.0)["count"] == 0
 
 
 def synthetic_dataset(folder: Path, seed: int = 0, name: str = "Synth") -> Path:

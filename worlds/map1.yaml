@@ -4,7 +4,7 @@
 name: map1
 description: >-
   Five rooms and an east-west corridor (20 m x 14.7 m, ~280 m2 free), 1.2 m doorways,
-  no free-standing obstacles; 6 UWB anchors on the walls at 0.5-2.3 m.
+  no free-standing obstacles; 23 UWB anchors on the walls at 0.5-2.3 m (>= 4 in sight almost everywhere).
 wall_height_m: 2.5
 walls:
   # outer walls

@@ -8,7 +8,7 @@
 name: map2
 description: >-
   34 m x 26 m building (~850 m2 free): main hall, corridor and 9 rooms, 15 obstacles
-  (5 persons, 5 cubes, 5 barriers, 12 of them islands), 8 UWB anchors at 0.5-2.3 m.
+  (5 persons, 5 cubes, 5 barriers, 12 of them islands), 41 UWB anchors at 0.5-2.3 m.
 wall_height_m: 2.5
 walls:
   # outer walls

@@ -21,6 +21,7 @@ The estimator never reads the ``los`` flag of a range (that is the simulator's s
 
 from __future__ import annotations
 
+import bisect
 import math
 import time
 from dataclasses import dataclass, field
@@ -30,10 +31,11 @@ import numpy as np
 from slam_uav.config import Config
 from slam_uav.slam import se2
 from slam_uav.slam.attitude import AttitudeFilter
-from slam_uav.slam.factor_graph import PoseGraph
+from slam_uav.slam.factor_graph import PoseGraph, range_model
 from slam_uav.slam.initializer import align_odometry_to_anchors
 from slam_uav.slam.loop_closure import ScanStore, find_candidates, register_scans
 from slam_uav.slam.mapping import MapBuilder
+from slam_uav.slam.nlos import blocked_by_scan
 from slam_uav.slam.odometry import KeyframeSelector, ScanOdometry
 from slam_uav.slam.scan_filter import level_scan
 from slam_uav.slam.trilateration import trilaterate
@@ -42,6 +44,14 @@ from slam_uav.types import Altitude, ImuSample, LidarScan, Pose2, PoseEstimate, 
 INIT_DISTANCE_M = 2.0
 """Odometry path length flown before the world alignment is solved."""
 INIT_MIN_RANGES = 30
+INIT_RETRY_M = 0.5
+"""Path flown between two alignment attempts."""
+INIT_MAX_YAW_SIGMA_RAD = 0.005
+"""The alignment is accepted once its heading sigma is below this (a turn or a longer path),"""
+INIT_MAX_DISTANCE_M = 8.0
+"""or, failing that, after this much odometry path."""
+COVARIANCE_EVERY = 5
+"""Keyframes between marginal covariance refreshes (for the range gate and the planner)."""
 
 
 @dataclass
@@ -50,6 +60,8 @@ class _PendingRange:
     anchor_id: int
     range_m: float
     tag_height_m: float
+    scan: LidarScan | None  # the latest scan when the range came (for the NLOS check)
+    odom: np.ndarray | None  # body pose in the odometry frame at the range's time
 
 
 @dataclass
@@ -112,6 +124,12 @@ class Estimator:
         self._scan_count = 0
         self._latest_t = 0.0
         self._cov_cache: tuple[int, np.ndarray] = (-1, np.full((3, 3), np.nan))
+        self._init_sigma_m = 0.3
+        self.ranges_gated = 0
+        self.init_yaw_sigma_rad = math.nan
+        self._next_init_try_m = INIT_DISTANCE_M
+        self.ranges_nlos = 0
+        self._last_scan: LidarScan | None = None
 
     # ------------------------------------------------------------------ message handlers
 
@@ -130,21 +148,29 @@ class Estimator:
         if not self.use_uwb or not epoch.ranges or not math.isfinite(self.height_m):
             return
         tag_z = self.height_m + float(self.attitude.rotation_level()[2] @ self._tag_off)
+        odom = self._odom_at(epoch.t) if self.log.odom_t else None
         for r in epoch.ranges:
             if r.anchor_id in self.anchors:
-                self._pending.append(_PendingRange(epoch.t, r.anchor_id, r.range_m, tag_z))
+                self._pending.append(
+                    _PendingRange(epoch.t, r.anchor_id, r.range_m, tag_z, self._last_scan, odom)
+                )
         if len(epoch.ranges) >= 3:
             ids = [r.anchor_id for r in epoch.ranges if r.anchor_id in self.anchors]
             if len(ids) >= 3:
                 pos = np.array([self.anchors[i] for i in ids])
                 rng = np.array([r.range_m for r in epoch.ranges if r.anchor_id in self.anchors])
-                xy, _, _ = trilaterate(pos, rng, tag_z)
+                # the previous fix seeds the next one (one Gauss-Newton run instead of the
+                # multi-start search); a stale or missing one falls back to the search
+                last = self.log.trilat_xy[-1] if self.log.trilat_t else None
+                fresh = last is not None and epoch.t - self.log.trilat_t[-1] < 0.5
+                xy, _, _ = trilaterate(pos, rng, tag_z, initial_xy=last if fresh else None)
                 self.log.trilat_t.append(epoch.t)
                 self.log.trilat_xy.append(xy)
 
     def on_scan(self, scan: LidarScan) -> None:
         t0 = time.perf_counter()
         self._latest_t = scan.t
+        self._last_scan = scan
         rot = self.attitude.rotation_level()
         lidar_h = (
             self.height_m + float(rot[2] @ self._lidar_off)
@@ -186,7 +212,7 @@ class Estimator:
     def _odom_at(self, t: float) -> np.ndarray:
         """Body pose in the odometry frame at time ``t``, interpolated between scans."""
         ts = self.log.odom_t
-        i = int(np.searchsorted(ts, t))
+        i = bisect.bisect_left(ts, t)  # a list: np.searchsorted would copy it every call
         if i <= 0:
             return self.log.odom_pose[0]
         if i >= len(ts):
@@ -196,10 +222,13 @@ class Estimator:
         d = se2.between(a, b)
         return se2.compose(a, w * d)
 
-    def _tag_xy_in(self, kf_index: int, t: float) -> np.ndarray:
-        """The tag's position at time ``t`` in keyframe ``kf_index``'s body frame."""
-        rel = se2.between(self._kf_odom[kf_index], self._odom_at(t))
-        return se2.transform_points(rel, self._tag_off[None, :2])[0]
+    def _tag_xy_in(self, kf_index: int, odom_at_range: np.ndarray) -> np.ndarray:
+        """The tag's position, when the body was at ``odom_at_range`` (odometry frame), in
+        keyframe ``kf_index``'s body frame."""
+        rel = se2.between(self._kf_odom[kf_index], odom_at_range)
+        c, s = math.cos(rel[2]), math.sin(rel[2])
+        tx, ty = self._tag_off[0], self._tag_off[1]
+        return np.array([rel[0] + c * tx - s * ty, rel[1] + s * tx + c * ty])
 
     def _on_keyframe(self, index: int, relative: np.ndarray | None) -> None:
         if not self.initialised:
@@ -208,6 +237,8 @@ class Estimator:
         self.graph.add_keyframe(index, self._kf_t[index], relative)
         self._attach_ranges(index)
         self.graph.update()
+        if index % COVARIANCE_EVERY == 0:
+            self._cov_cache = (index, self.graph.covariance(index))
         pose = self.graph.pose(index)
         self.log.online_t.append(self._kf_t[index])
         self.log.online_pose.append(pose)
@@ -216,33 +247,103 @@ class Estimator:
         self._maybe_rebuild(index)
 
     def _attach_ranges(self, newest: int) -> None:
-        """Attach buffered ranges taken up to keyframe ``newest`` to the nearest keyframe."""
+        """Attach buffered ranges taken up to keyframe ``newest`` to the nearest keyframe.
+
+        Each range is first gated on its innovation against the current estimate (the newest
+        keyframe's odometry-predicted guess): a non-line-of-sight range reads long by 0.2–1.5 m
+        and would drag the estimate even through a robust kernel when a room sees many
+        anchors through walls, so ranges reading more than ``range_gate_sigmas`` combined
+        sigmas (range noise and the current position uncertainty) LONGER than predicted are
+        dropped. The gate is one-sided on purpose: nothing makes a radio read short, so a
+        short range always carries information, and an estimate that is off can still be
+        pulled back by the ranges that disagree with it (a two-sided gate would lock it out).
+        """
         t_new = self._kf_t[newest]
         prev = newest - 1 if (newest - 1) in self._kf_t else newest
+        gate = self.cfg.slam.range_gate_sigmas
+        sigma = math.hypot(self.cfg.slam.graph.range_sigma_m, self._position_sigma())
         keep: list[_PendingRange] = []
+        guesses = {k: self.graph.pose(k) for k in {prev, newest}}
         for r in self._pending:
             if r.t > t_new:
                 keep.append(r)
                 continue
+            if r.odom is None:
+                continue
             k = prev if abs(r.t - self._kf_t[prev]) < abs(r.t - t_new) else newest
-            self.graph.add_range(k, r.anchor_id, r.range_m, r.tag_height_m, self._tag_xy_in(k, r.t))
+            lever = self._tag_xy_in(k, r.odom)
+            body = se2.compose(guesses[k], se2.between(self._kf_odom[k], r.odom))
+            if self._seen_blocked(r, body):
+                self.ranges_nlos += 1
+                continue
+            if gate > 0:
+                predicted = range_model(
+                    guesses[k], self.anchors[r.anchor_id], r.tag_height_m, lever
+                )[0]
+                if r.range_m - predicted > gate * sigma:  # one-sided: see the docstring
+                    self.ranges_gated += 1
+                    continue
+            self.graph.add_range(k, r.anchor_id, r.range_m, r.tag_height_m, lever)
         self._pending = keep
+
+    def _seen_blocked(self, r: _PendingRange, body_world: np.ndarray) -> bool:
+        """Whether the LIDAR saw a wall between the vehicle (at ``body_world``) and the anchor."""
+        if r.scan is None:
+            return False
+        a = self.anchors[r.anchor_id]
+        d = a[:2] - body_world[:2]
+        bearing = math.atan2(d[1], d[0]) - body_world[2]
+        return bool(blocked_by_scan(r.scan, bearing, math.hypot(d[0], d[1])))
+
+    def _position_sigma(self) -> float:
+        """Current horizontal position sigma (largest eigenvalue), m; from the last marginal."""
+        cov = self._cov_cache[1]
+        if not np.all(np.isfinite(cov)):
+            return self._init_sigma_m
+        return float(np.sqrt(max(np.linalg.eigvalsh(cov[:2, :2]).max(), 0.0)))
 
     def _try_initialise(self, index: int) -> None:
         """Solve the world alignment once the odometry has flown far enough."""
         for r in self._pending:
-            tag = se2.transform_points(self._odom_at(r.t), self._tag_off[None, :2])[0]
-            self._init_ranges.append((r.t, tag, r.anchor_id, r.range_m, r.tag_height_m))
+            if r.odom is None:
+                continue
+            tag = se2.transform_points(r.odom, self._tag_off[None, :2])[0]
+            self._init_ranges.append((r.t, tag, r.anchor_id, r.range_m, r.tag_height_m, r, r.odom))
         self._pending = []
-        if self._path_m < INIT_DISTANCE_M or len(self._init_ranges) < INIT_MIN_RANGES:
+        if self._path_m < self._next_init_try_m or len(self._init_ranges) < INIT_MIN_RANGES:
             return
+        self._next_init_try_m = self._path_m + INIT_RETRY_M
         tag_xy = np.array([x[1] for x in self._init_ranges])
         anchors = np.array([self.anchors[x[2]] for x in self._init_ranges])
         ranges = np.array([x[3] for x in self._init_ranges])
         heights = np.array([x[4] for x in self._init_ranges])
         sigma = self.cfg.slam.graph.range_sigma_m
         fit = align_odometry_to_anchors(tag_xy, heights, anchors, ranges, sigma)
+        # re-solve on the ranges the LIDAR does not see blocked at that alignment (twice: a
+        # better alignment classifies better)
+        odom_at_range = np.array([x[6] for x in self._init_ranges])
+        for _ in range(2):
+            world = se2.compose(fit.transform, odom_at_range)
+            los = np.array(
+                [
+                    not self._seen_blocked(x[5], w)
+                    for x, w in zip(self._init_ranges, world, strict=True)
+                ]
+            )
+            if los.sum() < INIT_MIN_RANGES // 2:
+                break
+            fit = align_odometry_to_anchors(
+                tag_xy[los], heights[los], anchors[los], ranges[los], sigma
+            )
+        yaw_sigma = float(np.sqrt(max(fit.covariance[2, 2], 0.0)))
+        if yaw_sigma > INIT_MAX_YAW_SIGMA_RAD and self._path_m < INIT_MAX_DISTANCE_M:
+            return  # heading not pinned down yet (straight path): keep flying on odometry
+        self.init_yaw_sigma_rad = yaw_sigma
         self.odom_to_world = fit.transform
+        self._init_sigma_m = float(
+            np.sqrt(max(np.linalg.eigvalsh(fit.covariance[:2, :2]).max(), 0.0))
+        )
+        self._init_sigma_m = max(3.0 * self._init_sigma_m, 0.2)
         self._seed_graph(fit)
 
     def _seed_graph(self, fit) -> None:
@@ -259,9 +360,22 @@ class Estimator:
             self.graph.add_keyframe(
                 b, self._kf_t[b], se2.between(self._kf_odom[a], self._kf_odom[b])
             )
-        for t, _, anchor, rng, h in self._init_ranges:
+        gate = self.cfg.slam.range_gate_sigmas
+        sigma = math.hypot(self.cfg.slam.graph.range_sigma_m, self._init_sigma_m)
+        for t, _, anchor, rng, h, pending, odom in self._init_ranges:
             k = min(indices, key=lambda i: abs(self._kf_t[i] - t))
-            self.graph.add_range(k, anchor, rng, h, self._tag_xy_in(k, t))
+            if self._seen_blocked(pending, se2.compose(self.odom_to_world, odom)):
+                self.ranges_nlos += 1
+                continue
+            lever = self._tag_xy_in(k, odom)
+            guess = se2.compose(self.odom_to_world, self._kf_odom[k])
+            if (
+                gate > 0
+                and rng - range_model(guess, self.anchors[anchor], h, lever)[0] > gate * sigma
+            ):
+                self.ranges_gated += 1
+                continue
+            self.graph.add_range(k, anchor, rng, h, lever)
         self._init_ranges = []
         self.graph.update()
         poses = self.graph.poses()

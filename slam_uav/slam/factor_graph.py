@@ -24,6 +24,13 @@ Range factors use an isotropic sigma ``cfg.range_sigma_m`` wrapped in the M-esti
 ``cfg.robust_kernel`` (``huber``/``cauchy``/``tukey`` with width ``cfg.robust_k`` in sigmas,
 or ``none``); loop closures use the same kernel on a diagonal model. Odometry between factors
 and the first-pose prior are plain Gaussians.
+
+Solvers
+-------
+:meth:`PoseGraph.update` is one iSAM2 step (relinearisation threshold/skip from the config,
+per state type: see ``_isam_params``). :meth:`PoseGraph.smoothed` is a batch
+Levenberg-Marquardt over every factor (:func:`levenberg_marquardt`, driven from Python because
+GTSAM's C++ optimizer is ~10x slower with Python ``CustomFactor`` callbacks on this build).
 """
 
 from __future__ import annotations
@@ -41,6 +48,7 @@ from slam_uav.config import FactorGraphConfig
 __all__ = [
     "PoseGraph",
     "RangeResiduals",
+    "levenberg_marquardt",
     "make_range_factor",
     "range_model",
     "robust_noise",
@@ -190,6 +198,13 @@ class PoseGraph:
     of ``range_scale_prior_sigma`` (dimensionless); it is a constructor option because
     :class:`FactorGraphConfig` has no field for it (yet). Bias states follow
     ``cfg.estimate_range_bias`` / ``cfg.range_bias_prior_sigma_m``.
+
+    ``relinearize_window`` (keyframes, ``None`` = off) freezes the linearisation point of
+    keyframes more than that many keyframes behind the newest one (iSAM2 ``noRelinKeys``);
+    they are still optimised, on their last linearisation. Without it, relinearising an old
+    keyframe re-eliminates the Bayes tree from that keyframe up to the root, and once that is
+    65 % of the variables iSAM2 falls back to a batch step that relinearises every factor: a
+    spike of O(K) Python range-factor calls. :meth:`smoothed` relinearises everything anyway.
     """
 
     def __init__(
@@ -199,6 +214,7 @@ class PoseGraph:
         *,
         estimate_range_scale: bool = False,
         range_scale_prior_sigma: float = 0.05,
+        relinearize_window: int | None = None,
     ) -> None:
         self.cfg = cfg
         self._anchors = {int(j): np.asarray(a, dtype=float).reshape(3) for j, a in anchors.items()}
@@ -224,6 +240,12 @@ class PoseGraph:
             else _KERNELS[cfg.robust_kernel].Create(cfg.robust_k)
         )
         self._smoothed: gtsam.Values | None = None
+        if relinearize_window is not None and relinearize_window < 1:
+            raise ValueError("relinearize_window must be >= 1 keyframe (or None)")
+        self._relin_window = relinearize_window
+        self._order: list[int] = []  # keyframe indices in insertion (= index) order
+        self._frozen = gtsam.KeyList()  # keys whose linearisation point is frozen
+        self._num_frozen = 0
         self.update_ms: list[float] = []
         self.last_result: gtsam.ISAM2Result | None = None  # of the latest iSAM2 step
 
@@ -359,9 +381,12 @@ class PoseGraph:
         ``extra_iterations`` runs further (empty) iSAM2 steps. Returns the wall time, ms.
         """
         start = time.perf_counter()
-        self.last_result = self._isam.update(self._new_factors, self._new_values)
+        params = self._update_params()
+        self.last_result = self._isam.update(self._new_factors, self._new_values, params)
         for _ in range(extra_iterations):
-            self.last_result = self._isam.update()
+            self.last_result = self._isam.update(
+                gtsam.NonlinearFactorGraph(), gtsam.Values(), params
+            )
         self._new_factors = gtsam.NonlinearFactorGraph()
         self._new_values = gtsam.Values()
         self._pending.clear()
@@ -453,7 +478,17 @@ class PoseGraph:
         self._all.add(factor)
         self._smoothed = None
 
+    def _update_params(self) -> gtsam.ISAM2UpdateParams:
+        params = gtsam.ISAM2UpdateParams()
+        if self._relin_window is not None:
+            while self._num_frozen < len(self._order) - self._relin_window:
+                self._frozen.push_back(X(self._order[self._num_frozen]))
+                self._num_frozen += 1
+            params.noRelinKeys = self._frozen
+        return params
+
     def _insert_pose(self, index: int, t: float, pose: gtsam.Pose2) -> None:
+        self._order.append(index)
         self._new_values.insert(X(index), pose)
         self._pending[index] = _array(pose)
         self._times[index] = float(t)
@@ -556,10 +591,11 @@ def _unit(dim: int) -> gtsam.noiseModel.Unit:
 
 
 # Relinearisation thresholds per state type. A range is exactly linear in its bias, so a bias
-# is never relinearised (a bias relinearisation would redo every range factor of the anchor
-# and re-eliminate the whole Bayes tree, which sits above the bias at the root: a spike of
-# O(K) time). A scale error enters as (1 + s) * d: relinearising it at 1 % keeps the pose
-# Jacobians within 1 % while making those full re-eliminations rare.
+# is never relinearised (that would redo every range factor of the anchor and re-eliminate the
+# whole Bayes tree, which holds the bias at its root: an O(K) spike). A scale error enters as
+# (1 + s) * d(x): linearised at a stale s the model misses only s * J * dx, below 5 mm for a
+# 5 % scale step and a pose step under the 0.1 relinearisation threshold; 5 % keeps those
+# full re-eliminations to the first few updates.
 _BIAS_RELINEARIZE = 1e9
 _SCALE_RELINEARIZE = 0.05
 

@@ -87,6 +87,22 @@ def align_odometry_to_anchors(
         solutions.append(sol)
     solutions.sort(key=lambda s: s.cost)
     best = solutions[0]
+    # second pass without the ranges the first pass explains worst on the long side: a
+    # non-line-of-sight range only ever reads long
+    res = _residuals(best.x, tag_xy_odom, tag_z_m, anchor_xyz, ranges_m)
+    keep = res > -3.0 * range_sigma_m  # residual = predicted - measured
+    if keep.sum() >= 6 and not keep.all():
+        tag_xy_odom, tag_z_m = tag_xy_odom[keep], tag_z_m[keep]
+        anchor_xyz, ranges_m = anchor_xyz[keep], ranges_m[keep]
+        best = least_squares(
+            _residuals,
+            best.x,
+            args=(tag_xy_odom, tag_z_m, anchor_xyz, ranges_m),
+            loss="soft_l1",
+            f_scale=range_sigma_m,
+            method="trf",
+        )
+        n = int(keep.sum())
     x = best.x.copy()
     x[2] = (x[2] + np.pi) % (2 * np.pi) - np.pi
     # the runner-up: the best solution that is a genuinely different minimum

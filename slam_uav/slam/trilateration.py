@@ -11,7 +11,6 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy.optimize import least_squares
 
 __all__ = ["Trilateration", "trilaterate"]
 
@@ -39,7 +38,9 @@ def trilaterate(
     so one NLOS range does not drag the solution. Without ``initial_xy`` several starts are
     tried: the linearised closed form, the anchor centroid and, for each, its mirror image
     across the anchors' principal axis (the second minimum of a near-collinear layout); the
-    lowest robust cost wins. The covariance is ``range_sigma_m**2 * (J^T J)^-1`` at the
+    lowest robust cost wins, and the search stops early once a start explains the ranges
+    (median absolute residual below two sigmas). The covariance is
+    ``range_sigma_m**2 * (J^T J)^-1`` at the
     solution (``J`` the range Jacobian), i.e. ``sigma^2`` times the squared GDOP matrix.
 
     Raises ``ValueError`` for fewer than 3 anchors, mismatched shapes or non-finite input.
@@ -59,16 +60,41 @@ def trilaterate(
         if initial_xy is not None
         else (_initial_guesses(anchors, r, dz2))
     )
-    best = None
+    best_xy, best_cost = None, np.inf
     for x0 in starts:
-        sol = least_squares(residual, x0, jac=jacobian, loss="soft_l1", f_scale=scale, method="trf")
-        if best is None or sol.cost < best.cost:
-            best = sol
-    xy = best.x
+        xy_try, cost = _robust_gauss_newton(np.asarray(x0, dtype=float), residual, jacobian, scale)
+        if cost < best_cost:
+            best_xy, best_cost = xy_try, cost
+        if np.median(np.abs(residual(best_xy))) < 2.0 * range_sigma_m:
+            break  # a start that explains the ranges: the other starts guard bad layouts
+    xy = best_xy
     jac = jacobian(xy)
     cov = range_sigma_m**2 * np.linalg.pinv(jac.T @ jac)
     rms = float(np.sqrt(np.mean(residual(xy) ** 2)))
     return Trilateration(xy=xy, covariance=cov, rms_residual=rms)
+
+
+def _robust_gauss_newton(
+    x0: np.ndarray, residual, jacobian, scale: float, iterations: int = 20
+) -> tuple[np.ndarray, float]:
+    """Iteratively reweighted Gauss-Newton with the soft-L1 loss ``2 (sqrt(1 + z) - 1)``,
+    ``z = (res / scale)^2``; returns the solution and its robust cost.
+
+    A 2-unknown problem solved this way costs tens of microseconds, where
+    ``scipy.optimize.least_squares`` spends milliseconds in set-up (it runs at every epoch).
+    """
+    x = x0.copy()
+    for _ in range(iterations):
+        res = residual(x)
+        jac = jacobian(x)
+        w = 1.0 / np.sqrt(1.0 + (res / scale) ** 2)
+        a = jac.T @ (w[:, None] * jac) + 1e-9 * np.eye(2)
+        step = np.linalg.solve(a, jac.T @ (w * res))
+        x = x - step
+        if float(step @ step) < 1e-12:
+            break
+    z = (residual(x) / scale) ** 2
+    return x, float(scale**2 * np.sum(np.sqrt(1.0 + z) - 1.0))
 
 
 def _check(

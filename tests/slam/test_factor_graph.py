@@ -78,6 +78,26 @@ def test_range_factor_jacobians_match_central_differences(yaw):
     assert -b_vec[0] == pytest.approx(predicted - 5.0, abs=1e-9)
 
 
+def test_range_factor_matches_gtsams_range_factor_with_transform_at_equal_heights():
+    """With the anchor at the tag's height the model is GTSAM's RangeFactorWithTransform2D."""
+    from gtsam.symbol_shorthand import L
+
+    pose, lever = gtsam.Pose2(1.3, -0.4, 0.9), np.array([0.35, -0.22])
+    anchor = np.array([4.0, 2.5, TAG_Z])
+    noise = gtsam.noiseModel.Isotropic.Sigma(1, 0.1)
+    ours = make_range_factor(X(0), anchor, 5.0, TAG_Z, lever, noise)
+    builtin = gtsam.RangeFactorWithTransform2D(
+        X(0), L(0), 5.0, noise, gtsam.Pose2(lever[0], lever[1], 0.0)
+    )
+    v = gtsam.Values()
+    v.insert(X(0), pose)
+    v.insert(L(0), anchor[:2])
+    a_ours, b_ours = ours.linearize(v).jacobian()
+    a_builtin, b_builtin = builtin.linearize(v).jacobian()
+    np.testing.assert_allclose(a_ours, a_builtin[:, :3], atol=1e-9)
+    np.testing.assert_allclose(b_ours, b_builtin, atol=1e-9)
+
+
 def test_range_factor_without_calibration_keys_has_one_key():
     noise = gtsam.noiseModel.Unit.Create(1)
     factor = make_range_factor(X(0), ANCHORS[0], 3.0, TAG_Z, np.zeros(2), noise)
@@ -209,9 +229,11 @@ def test_loop_closure_solution_matches_batch_optimum():
     np.testing.assert_allclose(graph.smoothed()[:, :2], expected, atol=1e-6)
 
 
-def drive_with_ranges(cfg: FactorGraphConfig, bias_anchor: int, bias_m: float, seed: int = 0):
+def drive_with_ranges(
+    cfg: FactorGraphConfig, bias_anchor: int, bias_m: float, seed: int = 0, **kwargs
+):
     rng = np.random.default_rng(seed)
-    graph = PoseGraph(cfg, ANCHORS)
+    graph = PoseGraph(cfg, ANCHORS, **kwargs)
     truth = np.array([2.0, 2.0, 0.0])
     graph.add_first_pose(0.0, truth + [0.3, -0.2, 0.05])
     path = [truth]
@@ -237,6 +259,23 @@ def test_bias_states_recover_a_constant_1m_bias_on_one_anchor():
     assert np.sqrt(np.mean(np.sum((est[:, :2] - path[:, :2]) ** 2, axis=1))) < 0.1
     # the online (iSAM2) estimate agrees with the batch one
     assert graph.range_bias(1) == pytest.approx(graph.range_bias(1, smoothed=True), abs=0.05)
+
+
+def test_a_relinearisation_window_keeps_the_answer():
+    cfg = FactorGraphConfig(estimate_range_bias=True, range_bias_prior_sigma_m=2.0)
+    full, path = drive_with_ranges(cfg, bias_anchor=1, bias_m=1.0)
+    windowed, _ = drive_with_ranges(cfg, bias_anchor=1, bias_m=1.0, relinearize_window=10)
+
+    def rmse(poses: np.ndarray) -> float:
+        return float(np.sqrt(np.mean(np.sum((poses[:, :2] - path[:, :2]) ** 2, axis=1))))
+
+    # frozen old keyframes (here only 1 s of them) cost little online accuracy...
+    assert rmse(windowed.poses()) < rmse(full.poses()) + 0.02
+    assert windowed.range_bias(1) == pytest.approx(full.range_bias(1), abs=0.03)
+    # ...and none after the batch smoothing, which relinearises everything
+    np.testing.assert_allclose(windowed.smoothed(), full.smoothed(), atol=1e-4)
+    with pytest.raises(ValueError):
+        PoseGraph(cfg, ANCHORS, relinearize_window=0)
 
 
 def test_without_bias_states_the_bias_is_absorbed_by_the_kernel_not_estimated():
