@@ -2,7 +2,7 @@
 
 1. physics only: rotor forces + ``stepSimulation`` + state read, hover command;
 2. physics + sensors: ``Simulator.step`` (LIDAR 40 Hz, UWB, sonar, IMU, contacts);
-3. the whole tour mission with the rerun recording, through :func:`run_mission`.
+3. the whole tour mission with the rerun recording, through :func:`run_mission` (SLAM off).
 
 For (3) the wall time inside ``pybullet.stepSimulation`` and ``pybullet.rayTestBatch`` is
 measured by wrapping those two functions, and the rest (controller, sensor models, loop,
@@ -94,6 +94,7 @@ class Stopwatch:
 
 def full_mission(world: str) -> dict:
     cfg = Config()
+    cfg.slam.enabled = False  # the simulator's own speed; benchmarks/slam_speed.py times SLAM
     with (
         tempfile.TemporaryDirectory() as tmp,
         Stopwatch("stepSimulation") as steps,

@@ -31,6 +31,7 @@ from slam_uav.eval.trajectory_metrics import ate_rmse, position_errors, rpe
 from slam_uav.io.atomic import atomic_write_text
 from slam_uav.io.plaza import PlazaData, read_plaza
 from slam_uav.io.tum import write_tum
+from slam_uav.slam import se2
 from slam_uav.slam.factor_graph import PoseGraph
 from slam_uav.slam.trilateration import trilaterate
 
@@ -152,24 +153,6 @@ def select_keyframes(path: OdometryPath, opts: ReplayOptions) -> np.ndarray:
     return np.array(keep, dtype=int)
 
 
-def relative_pose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Pose ``b`` in the frame of pose ``a`` (rows ``(x, y, yaw)``, vectorised)."""
-    a, b = np.atleast_2d(a), np.atleast_2d(b)
-    c, s = np.cos(a[:, 2]), np.sin(a[:, 2])
-    dx, dy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
-    dyaw = np.angle(np.exp(1j * (b[:, 2] - a[:, 2])))
-    return np.column_stack((c * dx + s * dy, -s * dx + c * dy, dyaw))
-
-
-def compose(a: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """``a (+) d`` for pose rows (vectorised over ``d``)."""
-    d = np.atleast_2d(d)
-    c, s = np.cos(a[2]), np.sin(a[2])
-    return np.column_stack(
-        (a[0] + c * d[:, 0] - s * d[:, 1], a[1] + s * d[:, 0] + c * d[:, 1], a[2] + d[:, 2])
-    )
-
-
 # --------------------------------------------------------------------------- the plan
 
 
@@ -233,7 +216,7 @@ def feed_graph(
     ``(n, 3)``. Ranges are added at the step they become available.
     """
     last = len(plan.kf_t) - 1 if last_step is None else int(last_step)
-    deltas = relative_pose(plan.kf_odom[:-1], plan.kf_odom[1:])
+    deltas = se2.between(plan.kf_odom[:-1], plan.kf_odom[1:])
     order = np.argsort(plan.range_step, kind="stable")
     bounds = np.searchsorted(plan.range_step[order], np.arange(last + 2))
     online = np.empty((last + 1, 3))
@@ -375,7 +358,7 @@ def _start_pose_from_odometry(
 ) -> np.ndarray:
     """World pose of keyframe 0 given the world pose ``(xy, heading)`` of the odometry origin."""
     origin = np.array([xy[0], xy[1], heading])
-    return compose(origin, plan.kf_odom[0])[0]
+    return se2.compose(origin, plan.kf_odom[0])
 
 
 def _window_graph(
@@ -475,7 +458,7 @@ def _results(
     gt = data.ground_truth
     t_gt, xy_gt = gt[:, 0], gt[:, 1:3]
     drp = data.dead_reckoning
-    own_dr = compose(_odometry_origin(init.pose, plan), path.pose)  # from our start estimate
+    own_dr = se2.compose(_odometry_origin(init.pose, plan), path.pose)  # from our start estimate
     res = graph.residuals(smoothed=True)
     err_s, _ = position_errors(plan.kf_t, smoothed, t_gt, xy_gt)
     t0 = float(plan.kf_t[0])
@@ -534,8 +517,7 @@ def _error_at(xy: np.ndarray, t: float, t_gt: np.ndarray, xy_gt: np.ndarray) -> 
 
 def _odometry_origin(start_pose: np.ndarray, plan: ReplayPlan) -> np.ndarray:
     """World pose of the odometry frame's origin given keyframe 0's world pose."""
-    inv = relative_pose(plan.kf_odom[0], np.zeros(3))[0]
-    return compose(start_pose, inv)[0]
+    return se2.compose(start_pose, se2.inverse(plan.kf_odom[0]))
 
 
 def _timing(

@@ -24,6 +24,7 @@ from types import ModuleType
 import numpy as np
 
 from slam_uav.config import LoopClosureConfig
+from slam_uav.slam import se2
 
 SCAN_VOXEL_M = 0.05
 """Default voxel edge for stored keyframe scans, m (bounds memory, keeps wall detail)."""
@@ -179,19 +180,9 @@ def find_candidates(
 # --------------------------------------------------------------------------- SE(2) <-> 4x4
 
 
-def wrap_angle(a: float) -> float:
-    """``a`` wrapped into ``[-pi, pi)``, rad."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
 def matrix_from_se2(delta: np.ndarray) -> np.ndarray:
     """4x4 homogeneous transform of the planar pose ``(x_m, y_m, yaw_rad)`` (z = 0, level)."""
-    x, y, yaw = (float(v) for v in np.asarray(delta, dtype=np.float64).reshape(3))
-    c, s = math.cos(yaw), math.sin(yaw)
-    t = np.eye(4)
-    t[:2, :2] = [[c, -s], [s, c]]
-    t[:2, 3] = x, y
-    return t
+    return se2.to_matrix(np.asarray(delta, dtype=np.float64).reshape(3), dim=4)
 
 
 def project_se2(transform: np.ndarray) -> tuple[np.ndarray, float, float]:
@@ -319,7 +310,7 @@ def register_scans(
     o3d = import_open3d()
     res = _run_icp(o3d, src, tgt, matrix_from_se2(init), cfg.max_correspondence_m)
     delta, tilt, dz = project_se2(res.transformation)
-    delta[2] = init[2] + wrap_angle(delta[2] - init[2])  # continuous with the guess
+    delta[2] = init[2] + se2.wrap_angle(delta[2] - init[2])  # continuous with the guess
     correction = float(np.hypot(*(delta[:2] - init[:2])))
     fitness = float(res.fitness)
     rmse = float(res.inlier_rmse) if fitness > 0.0 else math.nan  # open3d reports 0 then

@@ -101,6 +101,7 @@ def test_same_seed_same_run_other_seed_other_run(tmp_path: Path):
     a, b, c = (json.loads((o / "results.json").read_text()) for o in outs)
     for r in (a, b, c):
         assert all(np.isfinite(r[k]) for k in ("sim_time_s", "distance_m"))
+
     def stable(r: dict) -> dict:
         """Everything but wall-clock timings."""
         out = {k: v for k, v in r.items() if k not in {"wall_time_s", "real_time_factor"}}

@@ -21,8 +21,8 @@ from slam_uav.slam.loop_closure import (
     project_se2,
     register_scans,
     voxel_downsample_xy,
-    wrap_angle,
 )
+from slam_uav.slam.se2 import wrap_angle
 
 LIDAR_Z_M = 1.0
 # Room A of map1 (x 0-10, y 0-6): sees into the corridor and room B through doors.

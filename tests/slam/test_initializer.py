@@ -1,0 +1,54 @@
+"""The world-from-odometry alignment from ranges along an odometry path (no heading known)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from slam_uav.slam import se2
+from slam_uav.slam.initializer import align_odometry_to_anchors
+
+ANCHORS = np.array(
+    [[0.0, 0.0, 2.2], [12.0, 0.5, 0.8], [11.0, 9.0, 1.9], [0.5, 8.0, 1.2], [6.0, 10.0, 2.0]]
+)
+
+
+def synthetic(truth_transform, nlos_fraction, seed=0):
+    rng = np.random.default_rng(seed)
+    s = np.linspace(0.0, 1.0, 120)
+    # an L-shaped path in the odometry frame: 3 m forward, then 2 m to the left
+    path = np.where(
+        s[:, None] < 0.6,
+        np.column_stack((5 * s, 0 * s)),
+        np.column_stack((3 + 0 * s, 5 * (s - 0.6))),
+    )
+    idx = rng.integers(0, len(ANCHORS), len(s))
+    world = se2.transform_points(truth_transform, path)
+    tag_z = np.full(len(s), 1.05)
+    true_r = np.linalg.norm(np.column_stack((world, tag_z)) - ANCHORS[idx], axis=1)
+    r = true_r + rng.normal(0.0, 0.1, len(s))
+    nlos = rng.random(len(s)) < nlos_fraction
+    r[nlos] += rng.uniform(0.2, 1.5, nlos.sum())
+    return path, tag_z, ANCHORS[idx], r
+
+
+@pytest.mark.parametrize("yaw", [-2.5, -0.3, 0.0, 1.2, 3.0])
+def test_recovers_position_and_heading(yaw):
+    truth = np.array([4.0, 3.0, yaw])
+    path, z, anchors, r = synthetic(truth, nlos_fraction=0.0)
+    fit = align_odometry_to_anchors(path, z, anchors, r, 0.1)
+    assert np.hypot(*(fit.transform[:2] - truth[:2])) < 0.1
+    assert abs(se2.wrap_angle(fit.transform[2] - yaw)) < 0.03
+
+
+def test_long_reading_outliers_do_not_drag_it():
+    truth = np.array([4.0, 3.0, 0.7])
+    path, z, anchors, r = synthetic(truth, nlos_fraction=0.3, seed=3)
+    fit = align_odometry_to_anchors(path, z, anchors, r, 0.1)
+    assert np.hypot(*(fit.transform[:2] - truth[:2])) < 0.15
+    assert abs(se2.wrap_angle(fit.transform[2] - 0.7)) < 0.05
+
+
+def test_too_few_ranges_raise():
+    with pytest.raises(ValueError):
+        align_odometry_to_anchors(np.zeros((3, 2)), np.ones(3), ANCHORS[:3], np.ones(3), 0.1)
