@@ -186,7 +186,7 @@ class FactorGraphConfig(Section):
         0.02, ge=0.0, le=1.0, description="extra xy sigma per metre of step"
     )
     range_sigma_m: float = Field(0.1, gt=0.0, le=10.0)
-    robust_kernel: str = Field("huber", pattern="^(huber|cauchy|tukey|none)$")
+    robust_kernel: str = Field("cauchy", pattern="^(huber|cauchy|tukey|none)$")
     robust_k: float = Field(1.345, gt=0.0, le=100.0, description="kernel width in sigmas")
     estimate_range_bias: bool = Field(False, description="one constant bias state per anchor")
     range_bias_prior_sigma_m: float = Field(1.0, gt=0.0, le=100.0)

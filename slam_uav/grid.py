@@ -253,6 +253,10 @@ class OccupancyGrid:
         """Cells with ``p >= occupied_threshold``."""
         return self._log_odds >= _logit(self.config.occupied_threshold)
 
+    def occupied_mask_at(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """Occupancy test of the given in-bounds cells only (no full-grid work)."""
+        return self._log_odds[rows, cols] >= _logit(self.config.occupied_threshold)
+
     def free_mask(self) -> np.ndarray:
         """Cells with ``p <= free_threshold`` (observed free)."""
         return self._log_odds <= _logit(self.config.free_threshold)

@@ -35,7 +35,7 @@ from slam_uav.slam.factor_graph import PoseGraph, range_model
 from slam_uav.slam.initializer import align_odometry_to_anchors
 from slam_uav.slam.loop_closure import ScanStore, find_candidates, register_scans
 from slam_uav.slam.mapping import MapBuilder
-from slam_uav.slam.nlos import blocked_by_scan
+from slam_uav.slam.nlos import blocked_by_grid, blocked_by_scan
 from slam_uav.slam.odometry import KeyframeSelector, ScanOdometry
 from slam_uav.slam.scan_filter import level_scan
 from slam_uav.slam.trilateration import trilaterate
@@ -287,13 +287,17 @@ class Estimator:
         self._pending = keep
 
     def _seen_blocked(self, r: _PendingRange, body_world: np.ndarray) -> bool:
-        """Whether the LIDAR saw a wall between the vehicle (at ``body_world``) and the anchor."""
-        if r.scan is None:
-            return False
+        """Whether the LIDAR scan, or in its blind zone the map, shows a wall between the
+        vehicle (at ``body_world``) and the anchor."""
         a = self.anchors[r.anchor_id]
         d = a[:2] - body_world[:2]
-        bearing = math.atan2(d[1], d[0]) - body_world[2]
-        return bool(blocked_by_scan(r.scan, bearing, math.hypot(d[0], d[1])))
+        verdict = None
+        if r.scan is not None:
+            bearing = math.atan2(d[1], d[0]) - body_world[2]
+            verdict = blocked_by_scan(r.scan, bearing, math.hypot(d[0], d[1]))
+        if verdict is None and self.initialised:
+            verdict = blocked_by_grid(self.grid, body_world[:2], a[:2])
+        return bool(verdict)
 
     def _position_sigma(self) -> float:
         """Current horizontal position sigma (largest eigenvalue), m; from the last marginal."""
@@ -354,12 +358,18 @@ class Estimator:
         # the alignment's own covariance assumes Gaussian ranges; NLOS makes it optimistic, so
         # the prior is kept loose and later ranges may still move the start
         sig = 3.0 * np.sqrt(np.clip(np.diag(fit.covariance), 1e-6, None))
-        sig = np.maximum(sig, [0.2, 0.2, 0.1])
+        sig = np.maximum(sig, [1.0, 1.0, 0.3])
         self.graph.add_first_pose(self._kf_t[first], world, sig, index=first)
         for a, b in zip(indices[:-1], indices[1:], strict=True):
             self.graph.add_keyframe(
                 b, self._kf_t[b], se2.between(self._kf_odom[a], self._kf_odom[b])
             )
+        # map the keyframes flown so far at the aligned poses first: the NLOS test of the
+        # buffered ranges can then use the map for the scanner's blind zone
+        for i in indices:
+            pose = se2.compose(self.odom_to_world, self._kf_odom[i])
+            self.mapper.integrate(pose, self.scans.get(i).points_xy)
+            self.mapper.note_keyframe(i, pose)
         gate = self.cfg.slam.range_gate_sigmas
         sigma = math.hypot(self.cfg.slam.graph.range_sigma_m, self._init_sigma_m)
         for t, _, anchor, rng, h, pending, odom in self._init_ranges:
@@ -382,8 +392,7 @@ class Estimator:
         for i, pose in zip(indices, poses, strict=True):
             self.log.online_t.append(self._kf_t[i])
             self.log.online_pose.append(pose)
-            self.mapper.integrate(pose, self.scans.get(i).points_xy)
-            self.mapper.note_keyframe(i, pose)
+        self._maybe_rebuild(indices[-1], force_check=True)
 
     def _try_loop_closure(self, index: int) -> None:
         lc = self.cfg.slam.loop_closure
