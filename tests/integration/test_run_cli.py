@@ -94,7 +94,7 @@ def test_same_seed_same_run_other_seed_other_run(tmp_path: Path):
             str(out),
             "-q",
             "--max-time",
-            "12",
+            "25",
         )
         assert res.returncode == 0, res.stderr
         outs.append(out)

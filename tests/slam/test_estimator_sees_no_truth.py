@@ -58,7 +58,7 @@ def _run(guard: bool, monkeypatch) -> dict:
         monkeypatch.setattr(
             mission_mod, "feed_estimator", lambda est, out: original(est, GuardedStep(out))
         )
-    cfg = load_config(None, ["seed=2", "mission.max_time_s=14"])
+    cfg = load_config(None, ["seed=2", "mission.max_time_s=25"])
     res = Mission(load_world_spec("small"), "tour", 0, cfg).run().results
     monkeypatch.setattr(mission_mod, "feed_estimator", original)
     return res
