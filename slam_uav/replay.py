@@ -89,8 +89,12 @@ class ReplayOptions:
 
 
 def default_config() -> FactorGraphConfig:
-    """The replay's back-end config: the live defaults with per-beacon bias states on."""
-    return FactorGraphConfig(estimate_range_bias=True)
+    """The replay's back-end config: the live defaults with per-beacon bias states on and the
+    convex Huber kernel. Uncalibrated radios are estimated here (bias and scale states start
+    at zero), and while they are wrong every range looks like an outlier: a redescending kernel
+    (Cauchy, the live default, where the LIDAR already removes the NLOS ranges) would lock them
+    out before the calibration converges."""
+    return FactorGraphConfig(estimate_range_bias=True, robust_kernel="huber")
 
 
 # --------------------------------------------------------------------------- odometry

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from slam_uav.sim.world_spec import LIDAR_PLANE_Z_M, WorldSpec
+from slam_uav.sim.world_spec import LIDAR_PLANE_Z_M, WorldSpec, rasterize_solids
 
 
 @dataclass(frozen=True)
@@ -60,23 +60,8 @@ def truth_raster(
     The raster covers the solids' footprint plus ``margin_m`` on every side; its origin is
     snapped to a multiple of the resolution, so the result does not depend on float noise.
     """
-    res = float(resolution_m)
-    x0, y0, x1, y1 = spec.bounds_xy()
-    ox = math.floor(round((x0 - margin_m) / res, 6)) * res
-    oy = math.floor(round((y0 - margin_m) / res, 6)) * res
-    cols = math.ceil(round((x1 + margin_m - ox) / res, 6))
-    rows = math.ceil(round((y1 + margin_m - oy) / res, 6))
-    occupied = np.zeros((rows, cols), dtype=bool)
-    for solid in spec.solids():
-        if not solid.spans_z(z_m):
-            continue
-        sx0, sy0, sx1, sy1 = solid.aabb_xy()
-        c0, c1 = max(0, int((sx0 - ox) / res) - 1), min(cols, int((sx1 - ox) / res) + 2)
-        r0, r1 = max(0, int((sy0 - oy) / res) - 1), min(rows, int((sy1 - oy) / res) + 2)
-        xs = ox + (np.arange(c0, c1) + 0.5) * res
-        ys = oy + (np.arange(r0, r1) + 0.5) * res
-        occupied[r0:r1, c0:c1] |= solid.contains_xy(xs[None, :], ys[:, None])
-    return TruthRaster(occupied=occupied, origin_xy_m=(ox, oy), resolution_m=res)
+    occupied, origin = rasterize_solids(spec, z_m, resolution_m, margin_m)
+    return TruthRaster(occupied=occupied, origin_xy_m=origin, resolution_m=float(resolution_m))
 
 
 def reachable_free(raster: TruthRaster, xy: tuple[float, float]) -> np.ndarray:

@@ -29,6 +29,7 @@ from slam_uav.sim.world_spec import (
     Cylinder,
     Solid,
     WorldSpec,
+    rasterize_solids,
 )
 
 TAG_HEIGHT_M = 1.05
@@ -239,20 +240,7 @@ class FreeSpace:
 def free_space(spec: WorldSpec, resolution_m: float = 0.05, margin_m: float = 1.0) -> FreeSpace:
     """The :class:`FreeSpace` of ``spec`` at ``resolution_m`` (m per cell)."""
     res = float(resolution_m)
-    x0, y0, x1, y1 = spec.bounds_xy()
-    ox = math.floor(round((x0 - margin_m) / res, 6)) * res
-    oy = math.floor(round((y0 - margin_m) / res, 6)) * res
-    cols = math.ceil(round((x1 + margin_m - ox) / res, 6))
-    rows = math.ceil(round((y1 + margin_m - oy) / res, 6))
-    xs = ox + (np.arange(cols) + 0.5) * res
-    ys = oy + (np.arange(rows) + 0.5) * res
-    occupied = np.zeros((rows, cols), dtype=bool)
-    for solid in spec.solids():
-        if solid.spans_z(LIDAR_PLANE_Z_M):
-            sx0, sy0, sx1, sy1 = solid.aabb_xy()
-            cs = slice(max(0, int((sx0 - ox) / res) - 1), min(cols, int((sx1 - ox) / res) + 2))
-            rs = slice(max(0, int((sy0 - oy) / res) - 1), min(rows, int((sy1 - oy) / res) + 2))
-            occupied[rs, cs] |= solid.contains_xy(xs[None, cs], ys[rs, None])
+    occupied, (ox, oy) = rasterize_solids(spec, LIDAR_PLANE_Z_M, res, margin_m)
     labels, _ = ndimage.label(~occupied)
     sx, sy = spec.starts[0].xy
     label = labels[int((sy - oy) // res), int((sx - ox) // res)]

@@ -460,3 +460,31 @@ def _load_file(path: Path) -> WorldSpec:
         raise UserError(f"world spec {path}: name '{spec.name}' must match the file name")
     spec._source_path = path.resolve()
     return spec
+
+
+def rasterize_solids(
+    spec: WorldSpec, z_m: float, resolution_m: float = 0.05, margin_m: float = 1.0
+) -> tuple[np.ndarray, tuple[float, float]]:
+    """Cells (``[row=y, col=x]``, ``resolution_m`` m) whose centre lies inside a solid that
+    spans height ``z_m``, and the world xy (m) of cell (0, 0)'s lower-left corner.
+
+    The raster covers the solids' footprint plus ``margin_m`` on every side; its origin is
+    snapped to a multiple of the resolution, so the result does not depend on float noise.
+    """
+    res = float(resolution_m)
+    x0, y0, x1, y1 = spec.bounds_xy()
+    ox = math.floor(round((x0 - margin_m) / res, 6)) * res
+    oy = math.floor(round((y0 - margin_m) / res, 6)) * res
+    cols = math.ceil(round((x1 + margin_m - ox) / res, 6))
+    rows = math.ceil(round((y1 + margin_m - oy) / res, 6))
+    occupied = np.zeros((rows, cols), dtype=bool)
+    for solid in spec.solids():
+        if not solid.spans_z(z_m):
+            continue
+        sx0, sy0, sx1, sy1 = solid.aabb_xy()
+        c0, c1 = max(0, int((sx0 - ox) / res) - 1), min(cols, int((sx1 - ox) / res) + 2)
+        r0, r1 = max(0, int((sy0 - oy) / res) - 1), min(rows, int((sy1 - oy) / res) + 2)
+        xs = ox + (np.arange(c0, c1) + 0.5) * res
+        ys = oy + (np.arange(r0, r1) + 0.5) * res
+        occupied[r0:r1, c0:c1] |= solid.contains_xy(xs[None, :], ys[:, None])
+    return occupied, (ox, oy)
