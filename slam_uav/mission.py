@@ -265,6 +265,7 @@ class Mission:
         sim_time = sim.t
         slam, coverage = (None, None)
         if estimator is not None:
+            estimator.finish()
             slam, coverage = slam_block(
                 estimator,
                 trajectory,
@@ -345,6 +346,12 @@ class Mission:
             }
             for i, w in enumerate(sim.quad.rotor_speeds_rads):
                 values[f"rotor_speed_{i}_rads"] = float(w)
+            if estimator is not None and estimator.innovations_m:
+                recent = np.asarray(estimator.innovations_m[-50:])
+                values["uwb_innovation_median_m"] = float(np.median(recent))
+                values["uwb_innovation_p90_abs_m"] = float(np.percentile(np.abs(recent), 90))
+                values["uwb_ranges_rejected_nlos"] = float(estimator.ranges_nlos)
+                values["uwb_ranges_rejected_gate"] = float(estimator.ranges_gated)
             rec.log_scalars(t, frame, values)
         if timers["path"].due(k) and len(trajectory) > 1:
             rec.log_truth_path(t, trajectory.xyz[::PATH_DECIMATION], frame)

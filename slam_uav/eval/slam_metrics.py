@@ -128,6 +128,8 @@ def slam_block(
         "keyframes": graph.num_keyframes,
         "ranges": graph.num_ranges,
         "grid_rebuilds": est.mapper.rebuilds,
+        "ranges_rejected_nlos": est.ranges_nlos,
+        "ranges_rejected_gate": est.ranges_gated,
         "initialised_at_s": _round(log.online_t[0] if log.online_t else None, 3),
     }
     return block, _round(cov)

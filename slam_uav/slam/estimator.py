@@ -129,6 +129,8 @@ class Estimator:
         self.init_yaw_sigma_rad = math.nan
         self._next_init_try_m = INIT_DISTANCE_M
         self.ranges_nlos = 0
+        #: measured minus predicted range of every range that passed the NLOS check, m
+        self.innovations_m: list[float] = []
         self._last_scan: LidarScan | None = None
 
     # ------------------------------------------------------------------ message handlers
@@ -280,6 +282,7 @@ class Estimator:
                 predicted = range_model(
                     guesses[k], self.anchors[r.anchor_id], r.tag_height_m, lever
                 )[0]
+                self.innovations_m.append(r.range_m - predicted)
                 if r.range_m - predicted > gate * sigma:  # one-sided: see the docstring
                     self.ranges_gated += 1
                     continue
@@ -435,6 +438,11 @@ class Estimator:
         indices, poses = self.graph.indices, self.graph.poses()
         if self.mapper.max_shift_m(indices, poses) > self.cfg.slam.rebuild_threshold_m:
             self.mapper.rebuild(indices, poses, self.scans)
+
+    def finish(self) -> None:
+        """End of the run: rebuild the map from the final keyframe estimates if they moved."""
+        if self.initialised and self.graph.num_keyframes:
+            self._maybe_rebuild(max(self._kf_odom), force_check=True)
 
     # ------------------------------------------------------------------ outputs
 
