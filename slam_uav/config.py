@@ -192,6 +192,12 @@ class FactorGraphConfig(Section):
     range_bias_prior_sigma_m: float = Field(1.0, gt=0.0, le=100.0)
     relinearize_threshold: float = Field(0.1, gt=0.0, le=10.0)
     relinearize_skip: int = Field(10, ge=1, le=1000)
+    relinearize_window_keyframes: int = Field(
+        100,
+        ge=0,
+        le=1000000,
+        description="keyframes older than this are not relinearised (bounds update spikes); 0 off",
+    )
     prior_sigma_xy_m: float = Field(0.5, gt=0.0, le=100.0)
     prior_sigma_yaw_rad: float = Field(0.3, gt=0.0, le=10.0)
 

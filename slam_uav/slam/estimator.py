@@ -107,7 +107,8 @@ class Estimator:
         self.attitude = AttitudeFilter(gravity_mps2=cfg.physics.gravity_mps2)
         self.odometry = ScanOdometry(s.odometry)
         self.keyframes = KeyframeSelector(s.keyframes)
-        self.graph = PoseGraph(s.graph, self.anchors)
+        window = s.graph.relinearize_window_keyframes
+        self.graph = PoseGraph(s.graph, self.anchors, relinearize_window=window or None)
         self.mapper = MapBuilder(cfg.grid)
         self.scans = ScanStore()
         self.log = EstimatorLog()
