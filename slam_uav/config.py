@@ -151,6 +151,12 @@ class GridConfig(Section):
     max_update_range_m: float = Field(
         30.0, gt=0.0, le=200.0, description="beams are integrated up to this range"
     )
+    protect_hit_cells: bool = Field(
+        False,
+        description="a scan does not clear cells within one cell of its own hits (against "
+        "corridor-wall erosion by grazing beams; map2 seed 1: recall 0.82 -> 0.86, precision "
+        "0.91 -> 0.89, so off by default until benchmarked over seeds)",
+    )
 
 
 class OdometryConfig(Section):

@@ -208,17 +208,41 @@ class OccupancyGrid:
         _entered_cells(free[n_x:], ws, (v0, u0), (dv, du), r1, dr, count_y, (n_cols, 1))
 
         flat = self._log_odds.reshape(-1)
+        hit_flat = r1[hit] * n_cols + c1[hit]
+        if self.config.protect_hit_cells and len(hit_flat):
+            free = self._unprotected(free, hit_flat, n_cols)
         miss = np.float32(self.config.log_odds_miss)
         np.add.at(flat, free, miss)
         n_origin_free = len(hit) - int(np.count_nonzero(hit & (dc == 0) & (dr == 0)))
         flat[r0 * n_cols + c0] += miss * np.float32(n_origin_free)
-        np.add.at(flat, r1[hit] * n_cols + c1[hit], np.float32(self.config.log_odds_hit))
+        np.add.at(flat, hit_flat, np.float32(self.config.log_odds_hit))
         # every touched cell lies in the scan's box: clamp that window (scan-sized, no alloc)
         window = self._log_odds[
             box[1] - self._row0 - 1 : box[3] - self._row0 + 2,
             box[0] - self._col0 - 1 : box[2] - self._col0 + 2,
         ]
         np.clip(window, self.config.log_odds_min, self.config.log_odds_max, out=window)
+
+    def _unprotected(self, free: np.ndarray, hit_flat: np.ndarray, n_cols: int) -> np.ndarray:
+        """``free`` without the cells within one cell of a hit of the same scan.
+
+        A beam that grazes a wall passes within a centimetre of the wall's surface cells and
+        would clear them, while the beams that hit that wall squarely in the same scan mark
+        them; letting the scan's own hits shield their neighbourhood stops corridor walls
+        from eroding. Scan-sized work: a boolean scratch the size of the grid, set and reset
+        at the protected cells only.
+        """
+        offsets = np.array([dr * n_cols + dc for dr in (-1, 0, 1) for dc in (-1, 0, 1)])
+        shield = (hit_flat[:, None] + offsets[None, :]).reshape(-1)
+        size = self._log_odds.size
+        shield = shield[(shield >= 0) & (shield < size)]
+        mark = self._work.array("shield", size, np.bool_)
+        if not self._work.shield_clean(size):
+            mark.fill(False)
+        mark[shield] = True
+        keep = free[~mark[free]]
+        mark[shield] = False
+        return keep
 
     def clear(self) -> None:
         """Forget everything (all cells unknown), keeping the extent; for a map rebuild."""
@@ -321,6 +345,14 @@ class _Workspace:
     def __init__(self) -> None:
         self._arrays: dict[str, np.ndarray] = {}
         self._iota: dict[str, np.ndarray] = {}
+        self._shield_size = -1
+
+    def shield_clean(self, size: int) -> bool:
+        """Whether the shield scratch is known all-False for a grid of ``size`` cells (it is
+        reset after every use; a fresh or regrown buffer needs one fill)."""
+        clean = self._shield_size == size and len(self._arrays.get("shield", ())) >= size
+        self._shield_size = size
+        return clean
 
     def array(self, name: str, n: int, dtype: type) -> np.ndarray:
         """A scratch array of ``n`` elements (contents undefined), valid until the next call."""

@@ -16,6 +16,9 @@ HIT, MISS = 0.85, -0.4
 
 
 def _grid(**overrides: float) -> OccupancyGrid:
+    """A grid whose scans do not shield their own hits: these tests check the plain ray walk
+    (the shield has a test of its own)."""
+    overrides.setdefault("protect_hit_cells", False)
     return OccupancyGrid(GridConfig(**overrides), center_xy_m=(0.0, 0.0))
 
 
@@ -167,7 +170,9 @@ def test_bad_inputs_and_non_finite_beams() -> None:
 
 
 def test_growth_keeps_old_content_at_its_world_place() -> None:
-    grid = OccupancyGrid(GridConfig(initial_size_m=2.0), center_xy_m=(0.0, 0.0))
+    grid = OccupancyGrid(
+        GridConfig(initial_size_m=2.0, protect_hit_cells=False), center_xy_m=(0.0, 0.0)
+    )
     assert grid.shape == (40, 40)
     assert grid.origin_xy_m == pytest.approx((-1.0, -1.0))
     origin = np.array([0.01, 0.02])
@@ -194,7 +199,7 @@ def test_growth_keeps_old_content_at_its_world_place() -> None:
 
 
 def test_world_cell_round_trip_and_lattice() -> None:
-    grid = OccupancyGrid(GridConfig(), center_xy_m=(3.33, -7.1))
+    grid = OccupancyGrid(GridConfig(protect_hit_cells=False), center_xy_m=(3.33, -7.1))
     ox, oy = grid.origin_xy_m
     assert round(ox / RES) * RES == pytest.approx(ox)  # lattice anchored at the world origin
     rng = np.random.default_rng(0)
@@ -256,7 +261,7 @@ def test_clear_and_copy() -> None:
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_matches_cell_by_cell_reference(seed: int) -> None:
-    cfg = GridConfig(initial_size_m=4.0, max_update_range_m=6.0)
+    cfg = GridConfig(initial_size_m=4.0, max_update_range_m=6.0, protect_hit_cells=False)
     grid = OccupancyGrid(cfg, center_xy_m=(0.0, 0.0))
     reference: dict[tuple[int, int], float] = {}
     rng = np.random.default_rng(seed)
@@ -273,3 +278,18 @@ def test_matches_cell_by_cell_reference(seed: int) -> None:
     agree = sum(abs(got.get(c, 0.0) - reference.get(c, 0.0)) < 1e-4 for c in cells)
     assert len(cells) > 1000
     assert agree / len(cells) >= 0.98
+
+
+def test_a_grazing_beam_does_not_clear_a_wall_the_same_scan_hits():
+    """A wall along y = 1 m: two beams hit it, a third runs along it 1 cm off its surface."""
+    origin = np.array([0.0, 0.0])
+    ends = np.array([[2.0, 1.0], [2.4, 0.99], [4.0, 0.99]])
+    hits = np.array([True, True, False])
+    shielded = _grid(protect_hit_cells=True)
+    plain = _grid(protect_hit_cells=False)
+    for g in (shielded, plain):
+        for _ in range(5):
+            g.update_scan(origin, ends, hits)
+    assert _value_at(shielded, (2.02, 1.0)) > 0.0  # still occupied
+    assert _value_at(shielded, (2.02, 1.0)) > _value_at(plain, (2.02, 1.0))
+    assert _value_at(shielded, (1.0, 0.5)) < 0.0  # open space is still cleared
