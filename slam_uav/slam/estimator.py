@@ -45,6 +45,8 @@ INIT_DISTANCE_M = 2.0
 """Odometry path length flown before the world alignment is solved."""
 INIT_MIN_RANGES = 30
 INIT_RETRY_M = 0.5
+INIT_MAX_RANGES = 800
+"""At most about this many buffered ranges enter one alignment attempt."""
 """Path flown between two alignment attempts."""
 INIT_MAX_YAW_SIGMA_RAD = 0.005
 """The alignment is accepted once its heading sigma is below this (a turn or a longer path),"""
@@ -321,22 +323,21 @@ class Estimator:
         if self._path_m < self._next_init_try_m or len(self._init_ranges) < INIT_MIN_RANGES:
             return
         self._next_init_try_m = self._path_m + INIT_RETRY_M
-        tag_xy = np.array([x[1] for x in self._init_ranges])
-        anchors = np.array([self.anchors[x[2]] for x in self._init_ranges])
-        ranges = np.array([x[3] for x in self._init_ranges])
-        heights = np.array([x[4] for x in self._init_ranges])
+        # an even subsample bounds the cost of each attempt (12 headings x 3 robust solves)
+        used = self._init_ranges[:: max(1, len(self._init_ranges) // INIT_MAX_RANGES)]
+        tag_xy = np.array([x[1] for x in used])
+        anchors = np.array([self.anchors[x[2]] for x in used])
+        ranges = np.array([x[3] for x in used])
+        heights = np.array([x[4] for x in used])
         sigma = self.cfg.slam.graph.range_sigma_m
         fit = align_odometry_to_anchors(tag_xy, heights, anchors, ranges, sigma)
         # re-solve on the ranges the LIDAR does not see blocked at that alignment (twice: a
         # better alignment classifies better)
-        odom_at_range = np.array([x[6] for x in self._init_ranges])
+        odom_at_range = np.array([x[6] for x in used])
         for _ in range(2):
             world = se2.compose(fit.transform, odom_at_range)
             los = np.array(
-                [
-                    not self._seen_blocked(x[5], w)
-                    for x, w in zip(self._init_ranges, world, strict=True)
-                ]
+                [not self._seen_blocked(x[5], w) for x, w in zip(used, world, strict=True)]
             )
             if los.sum() < INIT_MIN_RANGES // 2:
                 break
