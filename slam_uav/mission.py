@@ -120,6 +120,7 @@ class Mission:
     ) -> None:
         if nav not in NAVS:
             raise UserError(f"unknown nav '{nav}' (known: {', '.join(NAVS)})")
+        spec.check_start(start)
         self.spec, self.nav_name, self.start, self.cfg = spec, nav, start, cfg
         self.recorder = recorder if recorder is not None else NullRecorder()
         self.progress = progress
@@ -157,13 +158,8 @@ class Mission:
         g = cfg.physics.gravity_mps2
         hz = cfg.physics.rate_hz
         controller = FlightController(cfg.controller, sim.quad.params, g)
-        altitude = AltitudeFilter(
-            sim.quad.sonar_offset_m,
-            cfg.sonar.range_noise_std_m,
-            cfg.imu.accel_noise_std_mps2,
-            cfg.imu.accel_bias_rw_mps2_sqrts,
-            g,
-            initial_z_m=float(sim.state.position_m[2]),
+        altitude = AltitudeFilter.from_config(
+            cfg, sim.quad.sonar_offset_m, float(sim.state.position_m[2])
         )
         nav = self._make_nav(sim)
         estimator = self._make_estimator(sim) if cfg.slam.enabled else None
@@ -455,19 +451,14 @@ def run_mission(
 ) -> MissionOutcome:
     """Validate inputs, fly one mission, write its outputs into ``out_dir``."""
     spec = load_world_spec(world)
-    if nav not in NAVS:
-        raise UserError(f"unknown nav '{nav}' (known: {', '.join(NAVS)})")
-    if not 0 <= start < len(spec.starts):
-        raise UserError(
-            f"start {start} out of range: world '{spec.name}' has starts 0..{len(spec.starts) - 1}"
-        )
+    mission = Mission(spec, nav, start, cfg, progress=progress)  # validates before any write
     prepare_output_dir(out_dir)
     if rrd_path is not None:
         prepare_output_dir(rrd_path.parent)
-        recorder = RerunRecorder(rrd_path, recording_id=f"{spec.name}-{nav}-{start}-{cfg.seed}")
-    else:
-        recorder = NullRecorder()
-    with recorder:
-        outcome = Mission(spec, nav, start, cfg, recorder, progress).run()
+        mission.recorder = RerunRecorder(
+            rrd_path, recording_id=f"{spec.name}-{nav}-{start}-{cfg.seed}"
+        )
+    with mission.recorder:
+        outcome = mission.run()
     write_outputs(outcome, out_dir)
     return outcome

@@ -20,7 +20,7 @@ from scipy.spatial.transform import Rotation
 
 from slam_uav.eval.map_quality import coverage, map_precision_recall
 from slam_uav.eval.trajectory import TrajectoryLog
-from slam_uav.eval.trajectory_metrics import ate_rmse, rpe
+from slam_uav.eval.trajectory_metrics import ate_rmse, position_errors, rpe
 from slam_uav.eval.truth_map import TruthRaster
 from slam_uav.slam import se2
 from slam_uav.slam.estimator import Estimator
@@ -40,12 +40,9 @@ def true_tag_xy(truth: TrajectoryLog, tag_offset_body_m: np.ndarray) -> np.ndarr
 
 
 def _errors(t_est: np.ndarray, xy_est: np.ndarray, t_gt: np.ndarray, xy_gt: np.ndarray):
-    """Planar position error at the estimate's times (truth linearly interpolated), m."""
-    inside = (t_est >= t_gt[0]) & (t_est <= t_gt[-1])
-    t = t_est[inside]
-    gx = np.interp(t, t_gt, xy_gt[:, 0])
-    gy = np.interp(t, t_gt, xy_gt[:, 1])
-    return t, np.hypot(xy_est[inside, 0] - gx, xy_est[inside, 1] - gy)
+    """Times and planar position errors (m) of the estimate samples within the truth's span."""
+    err, mask = position_errors(t_est, xy_est, t_gt, xy_gt)
+    return np.asarray(t_est)[mask], err
 
 
 def error_series(

@@ -13,6 +13,8 @@ import math
 
 import numpy as np
 
+from slam_uav.config import Config
+
 
 class AltitudeFilter:
     """Sonar/IMU altitude estimate for the flight controller's altitude hold."""
@@ -35,6 +37,20 @@ class AltitudeFilter:
         self.P = np.diag([0.05**2, 0.05**2, 0.05**2])
         self.rejected = 0
         self._streak = 0
+
+    @classmethod
+    def from_config(
+        cls, cfg: Config, sonar_offset_body_m: np.ndarray, initial_z_m: float
+    ) -> AltitudeFilter:
+        """A filter with the run's sonar and IMU noise figures."""
+        return cls(
+            sonar_offset_body_m,
+            cfg.sonar.range_noise_std_m,
+            cfg.imu.accel_noise_std_mps2,
+            cfg.imu.accel_bias_rw_mps2_sqrts,
+            cfg.physics.gravity_mps2,
+            initial_z_m,
+        )
 
     @property
     def altitude_m(self) -> float:

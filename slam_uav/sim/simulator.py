@@ -16,7 +16,6 @@ import numpy as np
 import pybullet as p
 
 from slam_uav.config import Config
-from slam_uav.errors import UserError
 from slam_uav.sim.imu import Imu
 from slam_uav.sim.lidar import Lidar
 from slam_uav.sim.quadrotor import Quadrotor, quat_to_matrix
@@ -49,11 +48,7 @@ class Simulator:
     """Owns the pybullet client; use as a context manager or call :meth:`close`."""
 
     def __init__(self, spec: WorldSpec, cfg: Config, start_index: int, seed: int) -> None:
-        if not 0 <= start_index < len(spec.starts):
-            raise UserError(
-                f"start {start_index} out of range: world '{spec.name}' has starts "
-                f"0..{len(spec.starts) - 1}"
-            )
+        spec.check_start(start_index)
         self.spec = spec
         self.cfg = cfg
         self.dt = 1.0 / cfg.physics.rate_hz

@@ -383,6 +383,14 @@ class WorldSpec(_Model):
             return self._source_path.with_suffix(".urdf")
         return urdf_path(self.name)
 
+    def check_start(self, index: int) -> None:
+        """Raise :class:`UserError` unless ``index`` names one of the start poses."""
+        if not 0 <= index < len(self.starts):
+            raise UserError(
+                f"start {index} out of range: world '{self.name}' has starts "
+                f"0..{len(self.starts) - 1}"
+            )
+
     def tour_length_m(self) -> float:
         """Length of the tour polyline from start 0 through every waypoint, m."""
         pts = np.array([self.starts[0].xy, *self.tour])
