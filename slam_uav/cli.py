@@ -55,7 +55,7 @@ def run_cmd(
     world: Annotated[
         str, typer.Option(help="world name (`slam-uav worlds`) or spec path")
     ] = "map2",
-    nav: Annotated[str, typer.Option(help="navigation: tour")] = "tour",
+    nav: Annotated[str, typer.Option(help="navigation: target, wall, explore or tour")] = "target",
     start: Annotated[int, typer.Option(help="start pose index (0-9)")] = 0,
     seed: Annotated[int, typer.Option(help="random seed; the same seed gives the same run")] = 0,
     out: Annotated[
@@ -97,7 +97,9 @@ def run_cmd(
         transient=True,
     )
     with progress:
-        task = progress.add_task(f"{Path(world).stem} {nav}", total=cfg.mission.max_time_s, rtf="")
+        task = progress.add_task(
+            f"{Path(world).stem} {nav}", total=cfg.mission.time_limit_for(Path(world).stem), rtf=""
+        )
 
         def report(t: float, rtf: float) -> None:
             progress.update(task, completed=t, rtf=f"{rtf:.1f}x real time")

@@ -122,9 +122,28 @@ class ImuConfig(Section):
 class MissionConfig(Section):
     cruise_altitude_m: float = Field(1.0, gt=0.3, le=2.2)
     takeoff_timeout_s: float = Field(10.0, gt=0.0)
-    max_time_s: float = Field(1800.0, gt=0.0, le=36000.0, description="sim-time limit of a run")
+    max_time_s: float | None = Field(
+        None, gt=0.0, le=36000.0, description="sim-time limit of a run; unset: the world's limit"
+    )
+    time_limits_s: dict[str, float] = Field(
+        default_factory=lambda: {"small": 400.0, "map1": 1200.0, "map2": 2400.0},
+        description="per-world sim-time limit, s (worlds not listed: default_time_limit_s)",
+    )
+    default_time_limit_s: float = Field(1800.0, gt=0.0, le=36000.0)
+    coverage_complete: float = Field(
+        0.95, gt=0.0, le=1.0, description="evaluator ends the run at this coverage of free space"
+    )
+    coverage_period_s: float = Field(
+        2.0, gt=0.0, le=600.0, description="how often the evaluator measures coverage, sim s"
+    )
     waypoint_tolerance_m: float = Field(0.25, gt=0.0, le=5.0)
     tour_speed_mps: float = Field(1.0, gt=0.0, le=5.0, description="carrot speed along the tour")
+
+    def time_limit_for(self, world: str) -> float:
+        """Sim-time limit (s) of a run in ``world``: ``max_time_s`` if set, else the world's."""
+        if self.max_time_s is not None:
+            return float(self.max_time_s)
+        return float(self.time_limits_s.get(world, self.default_time_limit_s))
 
 
 class RecordingConfig(Section):
@@ -243,6 +262,120 @@ class SlamConfig(Section):
     )
 
 
+class SafetyConfig(Section):
+    """Shared safety layer (nav/safety.py): limits the speed toward nearby LIDAR returns."""
+
+    enabled: bool = True
+    clearance_m: float = Field(
+        0.45, gt=0.0, le=5.0, description="no approach closer than this to a return (body centre)"
+    )
+    slow_zone_m: float = Field(
+        1.0, gt=0.0, le=10.0, description="approach speed ramps from 0 at clearance to full here"
+    )
+    map_radius_m: float = Field(
+        1.5, ge=0.0, le=10.0, description="occupied map cells this near also count (blind zone)"
+    )
+
+
+class WallConfig(Section):
+    """Right-hand wall following (nav/wall_follow.py), the paper's Algorithm 1."""
+
+    side: str = Field("right", pattern="^(right|left)$", description="wall kept on this side")
+    wall_distance_m: float = Field(1.0, gt=0.3, le=5.0, description="held distance to the wall")
+    front_distance_m: float = Field(
+        1.2, gt=0.3, le=5.0, description="a wall sensed this near ahead makes a 90 deg turn"
+    )
+    lost_distance_m: float = Field(
+        2.2, gt=0.5, le=10.0, description="side wall farther than this: an outer corner"
+    )
+    speed_mps: float = Field(0.6, gt=0.0, le=3.0, description="forward speed along a wall")
+    distance_gain: float = Field(0.8, ge=0.0, le=10.0, description="rad/s per m of distance error")
+    angle_gain: float = Field(1.5, ge=0.0, le=10.0, description="yaw rate per rad of wall angle")
+    yaw_gain: float = Field(1.5, gt=0.0, le=10.0, description="P gain of 90-degree turns, 1/s")
+    max_yaw_rate_rps: float = Field(0.8, gt=0.0, le=5.0)
+    corner_advance_m: float = Field(
+        0.5, ge=0.0, le=5.0, description="flown on past a wall's end before turning round it"
+    )
+    lateral_gain: float = Field(
+        0.5, ge=0.0, le=5.0, description="sideways speed per m of distance error, 1/s (added)"
+    )
+    circuit_return_m: float = Field(
+        1.0, gt=0.0, le=10.0, description="back this near the first wall contact: circuit closed"
+    )
+    circuit_min_path_m: float = Field(
+        20.0, gt=0.0, le=1000.0, description="path flown before a circuit can close"
+    )
+
+
+class ExploreConfig(Section):
+    """Opening-based exploration (nav/explore.py), the paper's Eqs. 1-5."""
+
+    ratio_threshold: float = Field(
+        1.5, gt=1.0, le=100.0, description="consecutive-range ratio that marks an opening (Eq. 1)"
+    )
+    target_offset_deg: float = Field(10.0, ge=0.0, le=45.0, description="target beyond the corner")
+    k0_mps: float = Field(0.1, ge=0.0, le=3.0, description="Eq. 4 constant speed K0")
+    kp: float = Field(0.3, ge=0.0, le=3.0, description="Eq. 4 gain Kp, m^(2/3)/s")
+    avoid_gain: float = Field(
+        0.4, ge=0.0, le=10.0, description="Eq. 5 K: m^2/s, summed over beams, divided by beams"
+    )
+    avoid_radius_m: float = Field(
+        1.5, gt=0.0, le=30.0, description="only returns nearer than this push (Eq. 5)"
+    )
+    max_speed_mps: float = Field(0.8, gt=0.0, le=3.0)
+    station_tolerance_m: float = Field(0.35, gt=0.0, le=5.0, description="target reached")
+    min_corner_distance_m: float = Field(
+        1.0, gt=0.0, le=30.0, description="openings nearer than this are ignored"
+    )
+    stall_timeout_s: float = Field(
+        20.0, gt=0.0, le=600.0, description="a target not reached in this time is given up"
+    )
+    yaw_gain: float = Field(1.5, gt=0.0, le=10.0)
+    max_yaw_rate_rps: float = Field(0.8, gt=0.0, le=5.0)
+
+
+class TargetConfig(Section):
+    """Target-based frontier exploration (nav/target.py), the paper's Algorithms 2-4."""
+
+    planning_resolution_m: float = Field(
+        0.1, gt=0.01, le=1.0, description="A* / frontier lattice (a multiple of the grid's)"
+    )
+    clearance_m: float = Field(
+        0.45, gt=0.0, le=5.0, description="drone radius (0.32 m) + margin, from occupied cells"
+    )
+    min_frontier_cells: int = Field(
+        4, ge=1, le=10000, description="frontier clusters smaller than this are noise"
+    )
+    visit_radius_m: float = Field(
+        1.0, gt=0.0, le=10.0, description="candidates this near a visited destination are done"
+    )
+    reach_tolerance_m: float = Field(0.3, gt=0.0, le=5.0)
+    speed_mps: float = Field(0.8, gt=0.0, le=3.0)
+    lookahead_m: float = Field(0.8, gt=0.0, le=10.0, description="carrot distance along the path")
+    turn_in_place_rad: float = Field(
+        1.0, gt=0.0, le=3.2, description="heading error above which it turns before moving"
+    )
+    stall_timeout_s: float = Field(
+        12.0, gt=0.0, le=600.0, description="no progress for this long: blacklist the target"
+    )
+    min_progress_m: float = Field(0.3, gt=0.0, le=10.0)
+    check_period_s: float = Field(
+        1.0, gt=0.0, le=60.0, description="re-check the path and the goal against the map"
+    )
+    drop_explored_goals: bool = Field(
+        True, description="give up a goal once the map no longer shows unknown space next to it"
+    )
+    yaw_gain: float = Field(1.5, gt=0.0, le=10.0)
+    max_yaw_rate_rps: float = Field(1.0, gt=0.0, le=5.0)
+
+
+class NavConfig(Section):
+    safety: SafetyConfig = Field(default_factory=SafetyConfig)
+    wall: WallConfig = Field(default_factory=WallConfig)
+    explore: ExploreConfig = Field(default_factory=ExploreConfig)
+    target: TargetConfig = Field(default_factory=TargetConfig)
+
+
 class Config(Section):
     seed: int = Field(0, ge=0, le=2**32 - 1)
     physics: PhysicsConfig = Field(default_factory=PhysicsConfig)
@@ -256,6 +389,7 @@ class Config(Section):
     recording: RecordingConfig = Field(default_factory=RecordingConfig)
     grid: GridConfig = Field(default_factory=GridConfig)
     slam: SlamConfig = Field(default_factory=SlamConfig)
+    nav: NavConfig = Field(default_factory=NavConfig)
 
 
 def _read_file(path: Path) -> dict[str, Any]:

@@ -1,17 +1,28 @@
-"""One headless mission: the only place that wires sim -> (estimation) -> nav -> controller.
+"""One headless mission: the only place that wires sim -> estimation -> nav -> controller.
 
 Phases: the vehicle stands on its legs at the start pose, takes off to cruise altitude on the
-position controller, then the navigation algorithm steers it until it reports done or the
-sim-time limit ends the run. Each physics step the simulator returns the sensor messages that
-fell due; the altitude filter runs on IMU + sonar, the controller at its own rate, the
-navigation at ``NAV_RATE_HZ``. Ground truth goes to evaluation (collisions, trajectory,
-distance) and to the recording under ``world/truth``, nowhere else, with one documented
-exception below.
+position controller, then the navigation algorithm steers it until it reports done, the
+evaluator finds the map complete, or the sim-time limit ends the run. Each physics step the
+simulator returns the sensor messages that fell due; the altitude filter runs on IMU + sonar,
+the controller at its own rate, the navigation at ``NAV_RATE_HZ``. Ground truth goes to
+evaluation (collisions, trajectory, distance, coverage) and to the recording under
+``world/truth``, nowhere else, with the documented exceptions below.
 
-Localisation: until the SLAM stage exists, the ``tour`` navigation (a scripted evaluation
-path, not an exploration algorithm) and the controller's horizontal position/velocity use the
-true planar state: ``results.json`` says so in ``localisation: "truth"``. Attitude and body
-rates for the inner loops come from the true attitude (an AHRS stand-in) and the IMU gyro.
+Localisation (``results.json`` says which in ``localisation``):
+
+* The planners (``wall``, ``explore``, ``target``) fly on the estimate: they see the
+  estimator's pose, grid and the latest scan in its map frame, and the controller's
+  horizontal position, velocity and heading come from the estimator
+  (:meth:`~slam_uav.slam.estimator.Estimator.flight_estimate`). ``"estimate"``.
+* The ``tour`` (a scripted evaluation path for the SLAM benchmark, not an exploration
+  algorithm) flies on the true planar state: ``"truth"``.
+* In both, roll/pitch and body rates for the inner attitude loops come from the true
+  attitude (an AHRS stand-in) and the IMU gyro; with the estimate, the heading is replaced by
+  the estimated one.
+
+Completion: ``completed`` is true when the target-based planner declares the map explored,
+or when the evaluator (every ``coverage_period_s``, from the ground-truth raster the planners
+never see) finds the estimated map covering ``coverage_complete`` of the reachable free area.
 """
 
 from __future__ import annotations
@@ -30,23 +41,35 @@ from slam_uav import __version__
 from slam_uav.config import Config
 from slam_uav.errors import UserError
 from slam_uav.eval.collisions import CollisionCounter
+from slam_uav.eval.map_quality import coverage as map_coverage
 from slam_uav.eval.slam_metrics import slam_block
 from slam_uav.eval.trajectory import TrajectoryLog, path_length_m
-from slam_uav.eval.truth_map import clearance_field, min_clearance_along, truth_raster
+from slam_uav.eval.truth_map import (
+    clearance_field,
+    min_clearance_along,
+    reachable_free,
+    truth_raster,
+)
 from slam_uav.io.atomic import atomic_write_text
 from slam_uav.io.map_server import write_map
 from slam_uav.io.tum import write_tum
+from slam_uav.nav.base import NavInput, Planner, ScanView, transform_xy
+from slam_uav.nav.explore import ExplorePlanner
+from slam_uav.nav.safety import SafetyLayer
+from slam_uav.nav.target import TargetPlanner
 from slam_uav.nav.tour import TourFollower
+from slam_uav.nav.wall_follow import WallFollower
 from slam_uav.sim.altitude_filter import AltitudeFilter
 from slam_uav.sim.controller import FlightController, FlightState
 from slam_uav.sim.rate import RateTimer
 from slam_uav.sim.simulator import Simulator, StepOutput
 from slam_uav.sim.world_spec import WorldSpec, load_world_spec
 from slam_uav.slam.estimator import Estimator
-from slam_uav.types import Pose2, PoseEstimate, PositionCommand, Setpoint
+from slam_uav.types import Pose2, PoseEstimate, PositionCommand, Setpoint, VelocityCommand
 from slam_uav.viz.recorder import NullRecorder, RerunRecorder
 
-NAVS = ("tour",)
+PLANNERS = ("wall", "explore", "target")
+NAVS = ("tour", *PLANNERS)
 NAV_RATE_HZ = 20.0
 TRAJECTORY_RATE_HZ = 40.0
 PATH_DECIMATION = 20  # the recorded path keeps every 20th trajectory sample (2 Hz)
@@ -120,6 +143,8 @@ class Mission:
     ) -> None:
         if nav not in NAVS:
             raise UserError(f"unknown nav '{nav}' (known: {', '.join(NAVS)})")
+        if nav in PLANNERS and not cfg.slam.enabled:
+            raise UserError(f"nav '{nav}' flies on the SLAM estimate: slam.enabled must be true")
         spec.check_start(start)
         self.spec, self.nav_name, self.start, self.cfg = spec, nav, start, cfg
         self.recorder = recorder if recorder is not None else NullRecorder()
@@ -133,8 +158,16 @@ class Mission:
             self.cfg, anchors, quad.lidar_offset_m, quad.sonar_offset_m, quad.uwb_tag_offset_m
         )
 
-    def _make_nav(self, sim: Simulator) -> TourFollower:
+    def _make_nav(self, sim: Simulator) -> TourFollower | Planner:
         m = self.cfg.mission
+        nav = self.cfg.nav
+        alt = m.cruise_altitude_m
+        if self.nav_name == "wall":
+            return WallFollower(nav.wall, alt)
+        if self.nav_name == "explore":
+            return ExplorePlanner(nav.explore, alt)
+        if self.nav_name == "target":
+            return TargetPlanner(nav.target, alt)
         return TourFollower(
             tour_waypoints(self.spec, self.start),
             m.cruise_altitude_m,
@@ -155,16 +188,19 @@ class Mission:
 
     def _fly(self, sim: Simulator, wall_start: float) -> MissionOutcome:
         cfg = self.cfg
-        g = cfg.physics.gravity_mps2
         hz = cfg.physics.rate_hz
-        controller = FlightController(cfg.controller, sim.quad.params, g)
+        controller = FlightController(cfg.controller, sim.quad.params, cfg.physics.gravity_mps2)
         altitude = AltitudeFilter.from_config(
             cfg, sim.quad.sonar_offset_m, float(sim.state.position_m[2])
         )
         nav = self._make_nav(sim)
+        planner = None if isinstance(nav, TourFollower) else nav
+        safety = SafetyLayer(cfg.nav.safety)
         estimator = self._make_estimator(sim) if cfg.slam.enabled else None
+        on_estimate = planner is not None
         collisions = CollisionCounter(self.spec_floor_links(sim))
         trajectory = TrajectoryLog()
+        evaluator = CoverageEvaluator(self.spec, self.start)
         timers = {
             "control": RateTimer(cfg.controller.rate_hz, hz),
             "nav": RateTimer(NAV_RATE_HZ, hz),
@@ -173,6 +209,7 @@ class Mission:
             "scalars": RateTimer(cfg.recording.scalars_rate_hz, hz),
             "path": RateTimer(cfg.recording.path_rate_hz, hz),
             "progress": RateTimer(1.0, hz),
+            "coverage": RateTimer(1.0 / cfg.mission.coverage_period_s, hz),
             "grid": (
                 RateTimer(cfg.slam.grid_log_rate_hz, hz) if cfg.slam.grid_log_rate_hz > 0 else None
             ),
@@ -183,11 +220,15 @@ class Mission:
         dt_ctrl = 1.0 / timers["control"].actual_rate_hz
         dt_imu = 1.0 / cfg.imu.rate_hz
         self._log_static(sim)
+        lidar_xy = np.asarray(sim.quad.lidar_offset_m, dtype=float)[:2]
 
         start = self.spec.starts[self.start]
-        yaw0 = math.radians(start.yaw_deg)
         cruise = cfg.mission.cruise_altitude_m
-        setpoint: Setpoint = PositionCommand(start.x, start.y, cruise, yaw0)
+        setpoint: Setpoint | None = (
+            None
+            if on_estimate
+            else PositionCommand(start.x, start.y, cruise, math.radians(start.yaw_deg))
+        )
         phase = "takeoff"
         airborne = False
         takeoff_time: float | None = None
@@ -197,8 +238,12 @@ class Mission:
         control_steps = 0
         reason = "timeout"
         completed = False
-        max_time = cfg.mission.max_time_s
+        max_time = cfg.mission.time_limit_for(self.spec.name)
         frame = 0
+        frame_version = 0
+        last_scan = None
+        stops_seen = 0
+        stop_events: list[dict[str, float]] = []
 
         while True:
             out = sim.step()
@@ -208,13 +253,30 @@ class Mission:
                 altitude.predict(out.imu.specific_force_mps2, out.rotation, dt_imu)
             if out.altitude is not None:
                 altitude.update_sonar(out.altitude.range_m, out.rotation)
+            if out.scan is not None:
+                last_scan = out.scan
             if estimator is not None:
                 feed_estimator(estimator, out)
+                if estimator.map_frame_version != frame_version:
+                    frame_version = estimator.map_frame_version
+                    moved = estimator.map_from_previous_frame
+                    if planner is not None:
+                        planner.reframe(moved)
+                    if on_estimate and setpoint is not None:
+                        setpoint = reframe_setpoint(setpoint, moved)
             collisions.update(t, out.contacts, airborne)
             if timers["traj"].due(k):
                 trajectory.append(t, out.truth.position_m, out.truth.quaternion_xyzw)
+            if timers["coverage"].due(k) and estimator is not None and estimator.initialised:
+                cov = evaluator.measure(t, estimator.grid)
+                if planner is not None and cov >= cfg.mission.coverage_complete:
+                    completed, reason = True, "coverage"
+                    break
 
-            if timers["nav"].due(k):
+            if on_estimate and setpoint is None and estimator is not None and estimator.log.odom_t:
+                xy, yaw, _ = estimator.flight_estimate()  # hold where the take-off begins
+                setpoint = PositionCommand(float(xy[0]), float(xy[1]), cruise, yaw)
+            if timers["nav"].due(k) and setpoint is not None:
                 if phase == "takeoff":
                     if (
                         abs(altitude.altitude_m - cruise) < 0.05
@@ -225,23 +287,32 @@ class Mission:
                         reason = "takeoff_failed"
                         break
                 if phase == "navigate":
-                    setpoint = nav.setpoint(self._localise(out, altitude))
-                    if nav.done:
-                        completed, reason = True, "tour_complete"
-                        break
+                    if planner is not None:
+                        assert estimator is not None
+                        inp = nav_input(estimator, last_scan, lidar_xy)
+                        cmd = planner.step(inp)
+                        setpoint = safety.filter(cmd, inp.pose, inp.scan, inp.grid)
+                        if planner.stops != stops_seen:
+                            stops_seen = planner.stops
+                            stop_events.append(
+                                {
+                                    "t": round(t, 3),
+                                    "distance_m": round(path_length_m(trajectory.xyz), 3),
+                                    "coverage": evaluator.last,
+                                }
+                            )
+                        if planner.done:
+                            reason = planner.done_reason or "done"
+                            completed = reason == "explored"
+                            break
+                    else:
+                        setpoint = nav.setpoint(self._localise(out, altitude))
+                        if nav.done:
+                            completed, reason = True, "tour_complete"
+                            break
 
-            if timers["control"].due(k):
-                truth = out.truth
-                state = FlightState(
-                    position_m=np.array(
-                        [truth.position_m[0], truth.position_m[1], altitude.altitude_m]
-                    ),
-                    velocity_mps=np.array(
-                        [truth.velocity_mps[0], truth.velocity_mps[1], altitude.vertical_speed_mps]
-                    ),
-                    rotation=out.rotation,
-                    body_rate_rps=gyro,
-                )
+            if timers["control"].due(k) and setpoint is not None:
+                state = self._flight_state(out, altitude, gyro, estimator if on_estimate else None)
                 omega = controller.update(setpoint, state, dt_ctrl)
                 sim.command_rotor_speeds(omega)
                 control_steps += 1
@@ -251,6 +322,9 @@ class Mission:
             frame = self._record(
                 out, timers, lidar_timer, uwb_timer, frame, trajectory, sim, altitude, estimator
             )
+            if planner is not None and self.recorder.enabled and timers["path"].due(k):
+                vis = planner.visuals()
+                self.recorder.log_nav(t, frame, vis.frontiers_xy, vis.path_xy, vis.goal_xy)
             if timers["progress"].due(k) and self.progress is not None:
                 wall = time.perf_counter() - wall_start
                 self.progress(t, t / wall if wall > 0 else 0.0)
@@ -266,9 +340,11 @@ class Mission:
                 estimator,
                 trajectory,
                 sim.quad.uwb_tag_offset_m,
-                truth_raster(self.spec),
+                evaluator.raster,
                 start.xy,
             )
+            if estimator.initialised:
+                evaluator.measure(sim_time, estimator.grid)
         results: dict[str, Any] = {
             "world": self.spec.name,
             "nav": self.nav_name,
@@ -280,12 +356,16 @@ class Mission:
             "distance_m": round(path_length_m(trajectory.xyz), 4),
             "coverage": coverage,
             "collisions": collisions.count,
-            "stops": nav.waypoints_reached,
+            "stops": planner.stops if planner is not None else nav.waypoints_reached,
             "ate_rmse_m": None if slam is None else slam["ate_fused_m"],
             "wall_time_s": round(wall, 3),
             "real_time_factor": round(sim_time / wall, 3) if wall > 0 else None,
             "slam": slam,
-            "localisation": "truth",
+            "localisation": "estimate" if on_estimate else "truth",
+            "time_limit_s": max_time,
+            "coverage_series": evaluator.series,
+            "stop_events": stop_events,
+            "nav_stats": nav_stats(planner, safety),
             "takeoff_time_s": None if takeoff_time is None else round(takeoff_time, 4),
             "max_rotor_speed_rads": round(max_rotor, 3),
             "rotor_saturation_fraction": round(saturated_steps / max(control_steps, 1), 6),
@@ -297,6 +377,36 @@ class Mission:
         }
         return MissionOutcome(
             results, trajectory, collisions.events, estimator, sim.quad.uwb_tag_offset_m
+        )
+
+    @staticmethod
+    def _flight_state(
+        out: StepOutput, altitude: AltitudeFilter, gyro: np.ndarray, estimator: Estimator | None
+    ) -> FlightState:
+        """What the controller sees: the estimate's horizontal state when ``estimator`` is
+        given (planners), the truth's otherwise (tour); see the module docstring."""
+        if estimator is None:
+            truth = out.truth
+            return FlightState(
+                position_m=np.array(
+                    [truth.position_m[0], truth.position_m[1], altitude.altitude_m]
+                ),
+                velocity_mps=np.array(
+                    [truth.velocity_mps[0], truth.velocity_mps[1], altitude.vertical_speed_mps]
+                ),
+                rotation=out.rotation,
+                body_rate_rps=gyro,
+            )
+        xy, yaw, vxy = estimator.flight_estimate()
+        # the AHRS stand-in's roll/pitch, turned to the estimated heading
+        turn = yaw - _yaw_of(out.rotation)
+        c, s = math.cos(turn), math.sin(turn)
+        rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ out.rotation
+        return FlightState(
+            position_m=np.array([xy[0], xy[1], altitude.altitude_m]),
+            velocity_mps=np.array([vxy[0], vxy[1], altitude.vertical_speed_mps]),
+            rotation=rotation,
+            body_rate_rps=gyro,
         )
 
     @staticmethod
@@ -362,6 +472,82 @@ class Mission:
             grid = estimator.grid
             rec.log_occupancy(t, frame, grid.values(), grid.origin_xy_m, grid.resolution_m)
         return frame
+
+
+class CoverageEvaluator:
+    """The evaluator's view of the map: coverage of the reachable free space over time.
+
+    Uses the world's ground-truth raster (evaluation only: nothing here reaches a planner).
+    """
+
+    def __init__(self, spec: WorldSpec, start_index: int) -> None:
+        self.raster = truth_raster(spec)
+        self._start_xy = spec.starts[start_index].xy
+        self._reachable = reachable_free(self.raster, self._start_xy)
+        self.series: list[list[float]] = []
+        self.last: float = 0.0
+
+    def measure(self, t: float, grid) -> float:
+        """Coverage (0..1) of the estimated ``grid`` now; appended to :attr:`series`."""
+        cov = map_coverage(
+            grid.values(),
+            grid.origin_xy_m,
+            grid.resolution_m,
+            self.raster,
+            self._start_xy,
+            reachable=self._reachable,
+        )
+        self.last = round(float(cov), 5)
+        self.series.append([round(t, 3), self.last])
+        return cov
+
+
+def nav_input(est: Estimator, scan, lidar_offset_xy: np.ndarray) -> NavInput:
+    """What a planner may know now: the estimator's outputs and the latest scan (map frame)."""
+    e = est.estimate()
+    return NavInput(
+        t=e.t,
+        pose=e.pose,
+        covariance=e.covariance,
+        altitude_m=e.altitude_m,
+        scan=None if scan is None else ScanView.from_scan(scan, lidar_offset_xy),
+        grid=est.grid,
+    )
+
+
+def reframe_setpoint(sp: Setpoint, old_in_new: np.ndarray) -> Setpoint:
+    """A setpoint of the old map frame, expressed in the new one."""
+    if isinstance(sp, PositionCommand):
+        xy = transform_xy(old_in_new, np.array([sp.x_m, sp.y_m]))[0]
+        yaw = None if sp.yaw_rad is None else sp.yaw_rad + float(old_in_new[2])
+        return PositionCommand(float(xy[0]), float(xy[1]), sp.altitude_m, yaw)
+    if sp.frame == "world":
+        c, s = math.cos(old_in_new[2]), math.sin(old_in_new[2])
+        vx, vy = c * sp.vx_mps - s * sp.vy_mps, s * sp.vx_mps + c * sp.vy_mps
+        return VelocityCommand(vx, vy, sp.altitude_m, sp.yaw_rate_rps, sp.frame)
+    return sp
+
+
+def nav_stats(planner, safety: SafetyLayer) -> dict[str, Any] | None:
+    """Planner and safety-layer counters for results.json."""
+    if planner is None:
+        return None
+    stats: dict[str, Any] = {
+        "safety_interventions": safety.interventions,
+        "min_obstacle_distance_m": (
+            round(safety.min_obstacle_m, 4) if math.isfinite(safety.min_obstacle_m) else None
+        ),
+    }
+    for name in ("replans", "goals_dropped", "given_up"):
+        if hasattr(planner, name):
+            stats[name] = getattr(planner, name)
+    if hasattr(planner, "blacklist"):
+        stats["blacklisted"] = len(planner.blacklist)
+    if getattr(planner, "plan_ms", None):
+        ms = np.asarray(planner.plan_ms)
+        stats["plan_ms_median"] = round(float(np.median(ms)), 3)
+        stats["plan_ms_p95"] = round(float(np.percentile(ms, 95)), 3)
+    return stats
 
 
 def feed_estimator(est: Estimator, out: StepOutput) -> None:

@@ -13,6 +13,13 @@ Pipeline per message (times are sim seconds, frames REP-103, poses ``(x, y, yaw)
 * Before the graph exists the estimator flies on odometry and buffers ranges; once it has moved
   ``INIT_DISTANCE_M`` the world-from-odometry transform is solved from the buffered ranges
   (:mod:`slam_uav.slam.initializer`), never from ground truth.
+* The *map frame* is what planning and control work in: the odometry frame until the
+  alignment is solved, the world frame after (``map_frame_version`` goes 0 -> 1 and
+  ``map_from_previous_frame`` says how to carry points across). The grid is mapped in the map
+  frame all along and rebuilt in the world frame at the switch, so a planner can explore from
+  take-off on.
+* IMU + odometry -> :class:`PlanarMotionFilter`: the horizontal position and velocity the
+  flight controller needs (:meth:`Estimator.flight_estimate`).
 * After each keyframe: iSAM2 update, a rate-limited loop-closure attempt (open3d ICP against old
   keyframes near the estimate), the grid rebuilt if the correction moved past keyframes.
 
@@ -35,6 +42,7 @@ from slam_uav.slam.factor_graph import PoseGraph, range_model
 from slam_uav.slam.initializer import align_odometry_to_anchors
 from slam_uav.slam.loop_closure import ScanStore, find_candidates, register_scans
 from slam_uav.slam.mapping import MapBuilder
+from slam_uav.slam.motion_filter import PlanarMotionFilter, rotate_xy
 from slam_uav.slam.nlos import blocked_by_grid, blocked_by_scan
 from slam_uav.slam.odometry import KeyframeSelector, ScanOdometry
 from slam_uav.slam.scan_filter import level_scan
@@ -135,11 +143,23 @@ class Estimator:
         #: measured minus predicted range of every range that passed the NLOS check, m
         self.innovations_m: list[float] = []
         self._last_scan: LidarScan | None = None
+        self.motion = PlanarMotionFilter()
+        self._last_imu_t: float | None = None
+        self._att_yaw_at_scan = 0.0
+        self.map_frame_version = 0
+        #: pose (x, y, yaw) of the previous map frame in the current one (identity at first)
+        self.map_from_previous_frame = np.zeros(3)
 
     # ------------------------------------------------------------------ message handlers
 
     def on_imu(self, imu: ImuSample) -> None:
         self.attitude.update(imu)
+        dt = 0.0 if self._last_imu_t is None else imu.t - self._last_imu_t
+        self._last_imu_t = imu.t
+        if self._last_odom is not None:
+            level = self.attitude.rotation_level() @ np.asarray(imu.specific_force_mps2)
+            yaw_odom = self._last_odom[2] + (self.attitude.yaw() - self._att_yaw_at_scan)
+            self.motion.predict(rotate_xy(yaw_odom, level[:2]), dt)
 
     def on_altitude(self, msg: Altitude) -> None:
         if not math.isfinite(msg.range_m):
@@ -190,6 +210,8 @@ class Estimator:
         if self._last_odom is not None:
             self._path_m += float(np.hypot(*(body[:2] - self._last_odom[:2])))
         self._last_odom = body
+        self._att_yaw_at_scan = self.attitude.yaw()
+        self.motion.update(body[:2])
         points_body = se2.transform_points(self._mount, pts[:, :2]) if len(pts) else pts[:, :2]
 
         kf = self.keyframes.update(scan.t, body)
@@ -201,8 +223,8 @@ class Estimator:
             self._on_keyframe(kf.index, kf.relative)
         self._scan_count += 1
         every = max(1, self.cfg.slam.grid_every_n_scans)
-        if self.initialised and (kf is not None or self._scan_count % every == 0):
-            pose = self.current_pose()
+        if kf is not None or self._scan_count % every == 0:
+            pose = self.current_pose()  # map frame: the odometry frame until initialised
             self.mapper.integrate(pose, points_body)
             if kf is not None:
                 self.mapper.note_keyframe(kf.index, pose)
@@ -369,8 +391,12 @@ class Estimator:
             self.graph.add_keyframe(
                 b, self._kf_t[b], se2.between(self._kf_odom[a], self._kf_odom[b])
             )
-        # map the keyframes flown so far at the aligned poses first: the NLOS test of the
-        # buffered ranges can then use the map for the scanner's blind zone
+        # re-map the keyframes flown so far at the aligned poses first (the grid was in the
+        # odometry frame): the NLOS test of the buffered ranges can then use the map for the
+        # scanner's blind zone
+        self.mapper.grid.clear()
+        self.map_frame_version += 1
+        self.map_from_previous_frame = self.odom_to_world.copy()
         for i in indices:
             pose = se2.compose(self.odom_to_world, self._kf_odom[i])
             self.mapper.integrate(pose, self.scans.get(i).points_xy)
@@ -457,6 +483,18 @@ class Estimator:
         last = max(self._kf_odom)  # after initialisation every keyframe is in the graph
         kf_pose = self.graph.pose(last)
         return se2.compose(kf_pose, se2.between(self._kf_odom[last], self._last_odom))
+
+    def flight_estimate(self) -> tuple[np.ndarray, float, np.ndarray]:
+        """What the flight controller needs now, map frame: body position (x, y) m, yaw rad
+        (gyro-propagated since the last scan) and horizontal velocity (vx, vy) m/s."""
+        pose = self.current_pose()
+        if self._last_odom is None or not self.motion.initialised:
+            return pose[:2].copy(), float(pose[2]), np.zeros(2)
+        map_from_odom = se2.compose(pose, se2.inverse(self._last_odom))
+        xy = se2.transform_points(map_from_odom, self.motion.position_m[None, :])[0]
+        velocity = rotate_xy(float(map_from_odom[2]), self.motion.velocity_mps)
+        yaw = float(pose[2]) + (self.attitude.yaw() - self._att_yaw_at_scan)
+        return xy, yaw, velocity
 
     def estimate(self) -> PoseEstimate:
         """What planning may know: the current planar pose, its covariance, the altitude."""

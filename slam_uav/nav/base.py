@@ -1,0 +1,112 @@
+"""What a planner sees and what it returns.
+
+Every planner reads a :class:`NavInput` (the estimated pose, the estimated occupancy grid and
+the latest LIDAR scan, all in the *map frame* of the estimator) and returns a
+:class:`~slam_uav.types.VelocityCommand` in that frame. Nothing here knows the simulator or
+the estimator's internals; the mission builds the input from the estimator's outputs.
+
+The map frame can change once, when the estimator aligns its odometry frame with the world
+(UWB anchors). The mission then calls :meth:`Planner.reframe` with the pose of the old frame
+in the new one, and every remembered position is carried across.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from slam_uav.grid import OccupancyGrid
+from slam_uav.types import LidarScan, Pose2, VelocityCommand
+
+
+@dataclass(frozen=True, slots=True)
+class ScanView:
+    """A LIDAR scan seen from the body centre (body frame, level, m / rad).
+
+    ``bearings_rad[i]`` and ``ranges_m[i]`` are the direction and distance of beam ``i``'s
+    return from the body centre (the sensor sits at ``lidar_offset_xy`` in the body frame);
+    beams without a return have ``ranges_m = inf`` and the bearing of the beam itself.
+    ``points_xy`` (N, 2) are the finite returns.
+    """
+
+    t: float
+    bearings_rad: np.ndarray
+    ranges_m: np.ndarray
+    points_xy: np.ndarray
+
+    @staticmethod
+    def from_scan(scan: LidarScan, lidar_offset_xy: np.ndarray) -> ScanView:
+        angles = scan.angles_rad
+        r = np.asarray(scan.ranges_m, dtype=float)
+        finite = np.isfinite(r)
+        rr = np.where(finite, r, 0.0)
+        off = np.asarray(lidar_offset_xy, dtype=float)[:2]
+        x = off[0] + rr * np.cos(angles)
+        y = off[1] + rr * np.sin(angles)
+        bearings = np.where(finite, np.arctan2(y, x), angles)
+        ranges = np.where(finite, np.hypot(x, y), np.inf)
+        return ScanView(scan.t, bearings, ranges, np.column_stack((x[finite], y[finite])))
+
+    def min_range_in(self, lo_rad: float, hi_rad: float) -> float:
+        """Nearest return with a bearing in ``[lo_rad, hi_rad]`` (body frame), m; inf if none."""
+        sel = (self.bearings_rad >= lo_rad) & (self.bearings_rad <= hi_rad)
+        return float(self.ranges_m[sel].min()) if sel.any() else math.inf
+
+
+@dataclass(frozen=True, slots=True)
+class NavInput:
+    """Everything a planner may know at time ``t`` (map frame)."""
+
+    t: float
+    pose: Pose2
+    covariance: np.ndarray
+    altitude_m: float
+    scan: ScanView | None
+    grid: OccupancyGrid
+
+
+@dataclass
+class NavVisuals:
+    """What a planner wants drawn (map frame, m): candidate targets, its path, its goal."""
+
+    frontiers_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    path_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    goal_xy: np.ndarray | None = None
+
+
+class Planner(Protocol):
+    """The one entry point is :meth:`step`. ``stops`` counts destinations reached (the paper's
+    stop points); ``done`` is set with a ``done_reason`` when the planner ends the run."""
+
+    stops: int
+    done: bool
+    done_reason: str | None
+
+    def step(self, inp: NavInput) -> VelocityCommand: ...
+
+    def reframe(self, old_in_new: np.ndarray) -> None: ...
+
+    def visuals(self) -> NavVisuals: ...
+
+
+def wrap_angle(a: float) -> float:
+    """``a`` wrapped to ``[-pi, pi)``."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def transform_xy(pose: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Points ``xy`` (N, 2) of a frame whose pose is ``pose`` (x, y, yaw), expressed outside it."""
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    return np.column_stack(
+        (pose[0] + c * xy[:, 0] - s * xy[:, 1], pose[1] + s * xy[:, 0] + c * xy[:, 1])
+    )
+
+
+def heading_command(pose: Pose2, yaw_target_rad: float, gain: float, max_rate_rps: float) -> float:
+    """Yaw rate (rad/s) that turns ``pose`` toward ``yaw_target_rad``, P control, limited."""
+    rate = gain * wrap_angle(yaw_target_rad - pose.yaw)
+    return max(-max_rate_rps, min(max_rate_rps, rate))

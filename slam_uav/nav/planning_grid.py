@@ -1,0 +1,116 @@
+"""The planner's view of the estimated occupancy grid: a coarser lattice with clearance.
+
+:class:`PlanningGrid` pools the estimated grid (0.05 m) by an integer factor into cells of
+``resolution_m`` (0.1 m by default) so that frontier search and A* work on 4x fewer cells:
+
+* **occupied** if any pooled cell is occupied (conservative),
+* **free** if not occupied and at least half of the pooled cells are observed free,
+* **unknown** otherwise (never observed, or still uncertain).
+
+``clearance_m`` of a cell is the distance from its centre to the nearest occupied cell's
+centre minus half a cell (so an obstacle anywhere in that cell is no nearer than it says).
+A cell is **flyable** when it is free and its clearance is at least the vehicle's required
+clearance; only flyable cells are planned through (unknown space is never flown into blind).
+
+Frames: the same map frame as the grid, metres; cell ``(row, col)`` has rows along +y.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import ndimage
+
+from slam_uav.grid import OccupancyGrid
+
+
+class PlanningGrid:
+    """Coarse masks of one grid snapshot; see the module docstring."""
+
+    def __init__(self, grid: OccupancyGrid, resolution_m: float, clearance_m: float) -> None:
+        factor = max(1, round(resolution_m / grid.resolution_m))
+        self.factor = factor
+        self.resolution_m = factor * grid.resolution_m
+        self.origin_xy_m = grid.origin_xy_m
+        self.required_clearance_m = clearance_m
+        occ = _pool(grid.occupied_mask(), factor)
+        free_count = _pool_count(grid.free_mask(), factor)
+        self.occupied = occ > 0
+        self.free = ~self.occupied & (free_count * 2 >= factor * factor)
+        self.unknown = ~self.occupied & ~self.free
+        if self.occupied.any():
+            dist = ndimage.distance_transform_edt(~self.occupied)
+            self.clearance_m = dist * self.resolution_m - 0.5 * self.resolution_m
+        else:
+            self.clearance_m = np.full(self.occupied.shape, np.inf)
+        self.flyable = self.free & (self.clearance_m >= clearance_m)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.occupied.shape  # type: ignore[return-value]
+
+    def cell_of(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(rows, cols)`` of world points ``xy`` (N, 2), m (may fall outside the lattice)."""
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        cols = np.floor((xy[:, 0] - self.origin_xy_m[0]) / self.resolution_m).astype(np.int64)
+        rows = np.floor((xy[:, 1] - self.origin_xy_m[1]) / self.resolution_m).astype(np.int64)
+        return rows, cols
+
+    def centre_of(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """World xy (N, 2), m, of the centres of cells ``(rows, cols)``."""
+        rows = np.asarray(rows, dtype=float).reshape(-1)
+        cols = np.asarray(cols, dtype=float).reshape(-1)
+        res = self.resolution_m
+        return np.column_stack(
+            (self.origin_xy_m[0] + (cols + 0.5) * res, self.origin_xy_m[1] + (rows + 0.5) * res)
+        )
+
+    def inside(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        n_rows, n_cols = self.shape
+        return (rows >= 0) & (rows < n_rows) & (cols >= 0) & (cols < n_cols)
+
+    def is_flyable(self, a_xy: np.ndarray, b_xy: np.ndarray, exempt_start_m: float = 0.0) -> bool:
+        """isFlyable (the paper's Algorithm 4): the straight segment a -> b (world m) crosses
+        only flyable cells, sampled every half cell; samples within ``exempt_start_m`` of
+        ``a`` are not checked (the vehicle may stand in a cell the inflation marks blocked)."""
+        a = np.asarray(a_xy, dtype=float)[:2]
+        b = np.asarray(b_xy, dtype=float)[:2]
+        length = float(math.hypot(*(b - a)))
+        n = max(2, int(math.ceil(length / (0.5 * self.resolution_m))) + 1)
+        s = np.linspace(0.0, 1.0, n)
+        pts = a + s[:, None] * (b - a)
+        pts = pts[s * length >= exempt_start_m]
+        if len(pts) == 0:
+            return True
+        rows, cols = self.cell_of(pts)
+        inside = self.inside(rows, cols)
+        if not inside.all():
+            return False
+        return bool(self.flyable[rows, cols].all())
+
+
+def _pad_to(mask: np.ndarray, factor: int) -> np.ndarray:
+    n_rows, n_cols = mask.shape
+    pr, pc = (-n_rows) % factor, (-n_cols) % factor
+    if pr or pc:
+        mask = np.pad(mask, ((0, pr), (0, pc)))
+    return mask
+
+
+def _pool(mask: np.ndarray, factor: int) -> np.ndarray:
+    """Per coarse cell: whether any fine cell of ``mask`` is set (uint8)."""
+    if factor == 1:
+        return mask.astype(np.uint8)
+    m = _pad_to(mask, factor)
+    r, c = m.shape
+    return m.reshape(r // factor, factor, c // factor, factor).any(axis=(1, 3)).astype(np.uint8)
+
+
+def _pool_count(mask: np.ndarray, factor: int) -> np.ndarray:
+    """Per coarse cell: how many fine cells of ``mask`` are set."""
+    if factor == 1:
+        return mask.astype(np.int32)
+    m = _pad_to(mask, factor)
+    r, c = m.shape
+    return m.reshape(r // factor, factor, c // factor, factor).sum(axis=(1, 3), dtype=np.int32)

@@ -1,0 +1,105 @@
+"""The safety layer every planner's command passes through.
+
+A velocity command (map frame) is checked against the obstacles near the vehicle: the LIDAR
+returns of the latest scan and, for the scanner's 90-degree blind zone behind the vehicle, the
+occupied cells of the estimated map within ``map_radius_m``. For each obstacle point at
+distance ``d`` in direction ``u`` (from the body centre) the speed toward it, ``v . u``, may be
+at most ``v_ref * clip((d - clearance) / slow_zone, -push, 1)``: full speed far away, zero at
+the clearance, a gentle push away inside it. The most violated constraint is removed by
+taking the excess off along ``u`` (so a command into a wall is slowed, one at a glancing
+angle is deflected along it), a few times over. Work is proportional to the scan.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from slam_uav.config import SafetyConfig
+from slam_uav.grid import OccupancyGrid
+from slam_uav.nav.base import ScanView
+from slam_uav.types import Pose2, VelocityCommand
+
+PUSH_FRACTION = 0.5
+"""Inside the clearance, the vehicle is pushed away at up to this fraction of ``v_ref``."""
+MIN_REF_SPEED_MPS = 0.3
+PASSES = 4
+
+
+class SafetyLayer:
+    """:meth:`filter` a map-frame :class:`VelocityCommand`; counts how often it intervened."""
+
+    def __init__(self, cfg: SafetyConfig) -> None:
+        self.cfg = cfg
+        self.interventions = 0
+        self.min_obstacle_m = math.inf  # nearest obstacle seen, for the results
+
+    def obstacles_body(self, pose: Pose2, scan: ScanView | None, grid: OccupancyGrid | None):
+        """Obstacle points (N, 2) near the vehicle, body frame (level), m."""
+        reach = self.cfg.clearance_m + self.cfg.slow_zone_m
+        parts = []
+        if scan is not None and len(scan.points_xy):
+            near = np.hypot(scan.points_xy[:, 0], scan.points_xy[:, 1]) < reach
+            parts.append(scan.points_xy[near])
+        if grid is not None and self.cfg.map_radius_m > 0:
+            parts.append(_occupied_near(grid, pose, self.cfg.map_radius_m))
+        if not parts:
+            return np.zeros((0, 2))
+        return np.vstack(parts)
+
+    def filter(
+        self, cmd: VelocityCommand, pose: Pose2, scan: ScanView | None, grid: OccupancyGrid | None
+    ) -> VelocityCommand:
+        if not self.cfg.enabled or cmd.frame != "world":
+            return cmd
+        pts = self.obstacles_body(pose, scan, grid)
+        if len(pts) == 0:
+            return cmd
+        d = np.hypot(pts[:, 0], pts[:, 1])
+        ok = d > 1e-3
+        pts, d = pts[ok], d[ok]
+        if len(d) == 0:
+            return cmd
+        self.min_obstacle_m = min(self.min_obstacle_m, float(d.min()))
+        u = pts / d[:, None]
+        c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+        vb = np.array([c * cmd.vx_mps + s * cmd.vy_mps, -s * cmd.vx_mps + c * cmd.vy_mps])
+        v_ref = max(math.hypot(*vb), MIN_REF_SPEED_MPS)
+        ratio = (d - self.cfg.clearance_m) / self.cfg.slow_zone_m
+        allowed = v_ref * np.clip(ratio, -PUSH_FRACTION, 1.0)
+        changed = False
+        for _ in range(PASSES):
+            excess = u @ vb - allowed
+            i = int(np.argmax(excess))
+            if excess[i] <= 1e-6:
+                break
+            vb = vb - excess[i] * u[i]
+            changed = True
+        if not changed:
+            return cmd
+        self.interventions += 1
+        vx, vy = c * vb[0] - s * vb[1], s * vb[0] + c * vb[1]
+        return VelocityCommand(float(vx), float(vy), cmd.altitude_m, cmd.yaw_rate_rps, "world")
+
+
+def _occupied_near(grid: OccupancyGrid, pose: Pose2, radius_m: float) -> np.ndarray:
+    """Centres of occupied cells within ``radius_m`` of the pose, body frame (N, 2), m."""
+    lo = np.array([[pose.x - radius_m, pose.y - radius_m]])
+    hi = np.array([[pose.x + radius_m, pose.y + radius_m]])
+    r0, c0 = (int(v[0]) for v in grid.world_to_cell(lo))
+    r1, c1 = (int(v[0]) for v in grid.world_to_cell(hi))
+    n_rows, n_cols = grid.shape
+    r0, c0 = max(r0, 0), max(c0, 0)
+    r1, c1 = min(r1, n_rows - 1), min(c1, n_cols - 1)
+    if r0 > r1 or c0 > c1:
+        return np.zeros((0, 2))
+    rows, cols = np.mgrid[r0 : r1 + 1, c0 : c1 + 1]
+    rows, cols = rows.ravel(), cols.ravel()
+    occ = grid.occupied_mask_at(rows, cols)
+    if not occ.any():
+        return np.zeros((0, 2))
+    xy = grid.cell_to_world(rows[occ], cols[occ]) - np.array([pose.x, pose.y])
+    xy = xy[np.hypot(xy[:, 0], xy[:, 1]) <= radius_m]
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    return np.column_stack((c * xy[:, 0] + s * xy[:, 1], -s * xy[:, 0] + c * xy[:, 1]))

@@ -1,0 +1,258 @@
+"""Target-based navigation (the paper's Algorithms 2-4): fly to the nearest open space.
+
+Main loop (Algorithm 2), run on every :meth:`TargetPlanner.step`:
+
+1. With no destination (at the start, or DestReached): add the destination to the visited
+   list, re-examine the map with FindOpenSpaces (:mod:`slam_uav.nav.frontiers`) and, if the
+   list is empty, declare the map explored (``done``, reason ``"explored"``).
+2. SelectNextDestination (Algorithm 4): the candidate nearest to the vehicle (straight-line
+   distance, as in the paper); if isFlyable (the straight segment keeps the clearance on known
+   free cells) it is flown to directly, otherwise A* (8-connected, Euclidean heuristic,
+   :mod:`slam_uav.nav.astar`) on the inflated lattice gives the path, shortened to its
+   line-of-sight corners. A destination A* cannot reach is blacklisted (never listed again)
+   and the next nearest is tried.
+
+Interpretations and additions where the paper is silent, all configurable (``nav.target``):
+
+* Grid points are the cells of a 0.1 m planning lattice pooled from the 0.05 m map
+  (:mod:`slam_uav.nav.planning_grid`); "next to unknown space" is an 8-neighbour that is
+  unknown, in a frontier cluster of at least ``min_frontier_cells`` cells.
+* While flying, every ``check_period_s`` the remaining path is re-checked against the map
+  (re-planned with A* when blocked) and, with ``drop_explored_goals``, a destination that
+  the map no longer shows next to unknown space is given up for the next one: the LIDAR
+  reaches 30 m, so most destinations are explored before they are reached.
+* No progress toward the destination for ``stall_timeout_s`` blacklists it, so the planner
+  never stalls or oscillates between two destinations.
+* Flight: a carrot ``lookahead_m`` along the path, speed ``speed_mps`` (slower near the
+  goal), heading along the direction of travel so the 270-degree LIDAR looks ahead; a heading
+  error above ``turn_in_place_rad`` turns in place first.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from slam_uav.config import TargetConfig
+from slam_uav.nav.astar import astar
+from slam_uav.nav.base import NavInput, NavVisuals, heading_command, transform_xy, wrap_angle
+from slam_uav.nav.frontiers import find_open_spaces
+from slam_uav.nav.planning_grid import PlanningGrid
+from slam_uav.types import VelocityCommand
+
+MAX_SELECT_TRIES = 8
+"""Candidates tried (A* each) in one step before the rest wait for the next step."""
+BLACKLIST_RADIUS_FACTOR = 1.0
+"""A blacklisted destination also excludes candidates within this x visit_radius_m."""
+
+
+class TargetPlanner:
+    """Entry point :meth:`step`; see the module docstring."""
+
+    def __init__(self, cfg: TargetConfig, altitude_m: float) -> None:
+        self.cfg = cfg
+        self.altitude_m = altitude_m
+        self.stops = 0
+        self.done = False
+        self.done_reason: str | None = None
+        self.visited: list[np.ndarray] = []
+        self.blacklist: list[np.ndarray] = []
+        self.goal: np.ndarray | None = None
+        self.path: np.ndarray = np.zeros((0, 2))  # remaining waypoints, map frame
+        self.candidates = np.zeros((0, 2))
+        self.replans = 0
+        self.goals_dropped = 0
+        self._last_check_t = -math.inf
+        self._best_dist = math.inf
+        self._best_t = 0.0
+        self.plan_ms: list[float] = []
+
+    # ------------------------------------------------------------------ main loop
+
+    def step(self, inp: NavInput) -> VelocityCommand:
+        here = np.array([inp.pose.x, inp.pose.y])
+        if self.done:
+            return self._hover()
+        if (
+            self.goal is not None
+            and float(np.hypot(*(self.goal - here))) < self.cfg.reach_tolerance_m
+        ):
+            self.stops += 1  # DestReached
+            self.visited.append(self.goal)
+            self.goal = None
+        if self.goal is not None and inp.t - self._last_check_t >= self.cfg.check_period_s:
+            self._check(inp, here)
+        if self.goal is None:
+            self._select(inp, here)
+            if self.goal is None:
+                return self._hover()
+        return self._follow(inp, here)
+
+    def _planning_grid(self, inp: NavInput) -> PlanningGrid:
+        return PlanningGrid(inp.grid, self.cfg.planning_resolution_m, self.cfg.clearance_m)
+
+    def _select(self, inp: NavInput, here: np.ndarray) -> None:
+        """FindOpenSpaces + SelectNextDestination."""
+        import time
+
+        t0 = time.perf_counter()
+        self._last_check_t = inp.t
+        pg = self._planning_grid(inp)
+        cands = self._candidates(pg)
+        self.candidates = cands
+        if len(cands) == 0:
+            self.done, self.done_reason = True, "explored"
+            return
+        order = np.argsort(np.hypot(*(cands - here).T), kind="stable")
+        for k in order[:MAX_SELECT_TRIES]:
+            target = cands[k]
+            path = self._plan(pg, here, target)
+            if path is None:
+                self.blacklist.append(target)
+                continue
+            self._set_goal(inp.t, here, target, path)
+            break
+        self.plan_ms.append((time.perf_counter() - t0) * 1e3)
+
+    def _candidates(self, pg: PlanningGrid) -> np.ndarray:
+        return find_open_spaces(
+            pg,
+            np.array(self.visited).reshape(-1, 2),
+            np.array(self.blacklist).reshape(-1, 2),
+            self.cfg.visit_radius_m,
+            self.cfg.min_frontier_cells,
+        )
+
+    def _plan(self, pg: PlanningGrid, here: np.ndarray, target: np.ndarray) -> np.ndarray | None:
+        """Waypoints (N, 2) from ``here`` to ``target`` (excluded ``here``), or None."""
+        exempt = pg.required_clearance_m
+        if pg.is_flyable(here, target, exempt_start_m=exempt):
+            return target[None, :].copy()
+        rows, cols = pg.cell_of(np.vstack([here, target]))
+        if not pg.inside(rows, cols).all():
+            return None
+        self.replans += 1
+        cells = astar(pg.flyable, (rows[0], cols[0]), (rows[1], cols[1]))
+        if cells is None:
+            return None
+        pts = pg.centre_of(*np.array(cells).T)
+        pts[-1] = target
+        return _shortcut(pg, here, pts, exempt)
+
+    def _set_goal(self, t: float, here: np.ndarray, goal: np.ndarray, path: np.ndarray) -> None:
+        self.goal = np.asarray(goal, dtype=float).copy()
+        self.path = path
+        self._best_dist = float(np.hypot(*(goal - here)))
+        self._best_t = t
+
+    def _check(self, inp: NavInput, here: np.ndarray) -> None:
+        """Periodic re-examination while flying: goal still open, path still clear, progress."""
+        self._last_check_t = inp.t
+        assert self.goal is not None
+        pg = self._planning_grid(inp)
+        if self.cfg.drop_explored_goals:
+            cands = self._candidates(pg)
+            self.candidates = cands
+            still_open = len(cands) > 0 and bool(
+                (np.hypot(*(cands - self.goal).T) <= 2.0 * pg.resolution_m).any()
+            )
+            if not still_open:
+                self.goals_dropped += 1
+                self.goal = None
+                return
+        dist = float(np.hypot(*(self.goal - here)))
+        if dist < self._best_dist - self.cfg.min_progress_m:
+            self._best_dist, self._best_t = dist, inp.t
+        elif inp.t - self._best_t > self.cfg.stall_timeout_s:
+            self.blacklist.append(self.goal)
+            self.goal = None
+            return
+        route = np.vstack([here, self.path])
+        clear = all(
+            pg.is_flyable(a, b, exempt_start_m=pg.required_clearance_m if i == 0 else 0.0)
+            for i, (a, b) in enumerate(zip(route[:-1], route[1:], strict=True))
+        )
+        if not clear:
+            path = self._plan(pg, here, self.goal)
+            if path is None:
+                self.blacklist.append(self.goal)
+                self.goal = None
+            else:
+                self.path = path
+
+    # ------------------------------------------------------------------ flight
+
+    def _follow(self, inp: NavInput, here: np.ndarray) -> VelocityCommand:
+        cfg = self.cfg
+        while (
+            len(self.path) > 1 and float(np.hypot(*(self.path[0] - here))) < cfg.reach_tolerance_m
+        ):
+            self.path = self.path[1:]
+        carrot = _carrot(here, self.path, cfg.lookahead_m)
+        d = carrot - here
+        dist_goal = float(np.hypot(*(self.path[-1] - here))) + float(
+            np.hypot(*np.diff(self.path, axis=0).T).sum() if len(self.path) > 1 else 0.0
+        )
+        heading = math.atan2(d[1], d[0]) if np.hypot(*d) > 0.05 else inp.pose.yaw
+        err = wrap_angle(heading - inp.pose.yaw)
+        speed = min(cfg.speed_mps, 0.8 * dist_goal + 0.05)
+        if abs(err) > cfg.turn_in_place_rad:
+            speed = 0.0
+        elif abs(err) > 0.5 * cfg.turn_in_place_rad:
+            speed *= 0.5
+        n = float(np.hypot(*d))
+        v = d / n * speed if n > 1e-6 else np.zeros(2)
+        rate = heading_command(inp.pose, heading, cfg.yaw_gain, cfg.max_yaw_rate_rps)
+        return VelocityCommand(float(v[0]), float(v[1]), self.altitude_m, rate, "world")
+
+    def _hover(self) -> VelocityCommand:
+        return VelocityCommand(0.0, 0.0, self.altitude_m, 0.0, "world")
+
+    # ------------------------------------------------------------------ frames, drawing
+
+    def reframe(self, old_in_new: np.ndarray) -> None:
+        """Carry every remembered map-frame point into the new map frame."""
+        t = np.asarray(old_in_new, dtype=float)
+        self.visited = [transform_xy(t, p)[0] for p in self.visited]
+        self.blacklist = [transform_xy(t, p)[0] for p in self.blacklist]
+        if self.goal is not None:
+            self.goal = transform_xy(t, self.goal)[0]
+        if len(self.path):
+            self.path = transform_xy(t, self.path)
+        if len(self.candidates):
+            self.candidates = transform_xy(t, self.candidates)
+
+    def visuals(self) -> NavVisuals:
+        return NavVisuals(self.candidates, self.path, self.goal)
+
+
+def _carrot(here: np.ndarray, path: np.ndarray, lookahead: float) -> np.ndarray:
+    """The point ``lookahead`` m along the polyline here -> path (its end if shorter)."""
+    prev = here
+    left = lookahead
+    for p in path:
+        seg = float(np.hypot(*(p - prev)))
+        if seg >= left:
+            return prev + (p - prev) * (left / seg)
+        left -= seg
+        prev = p
+    return path[-1].copy()
+
+
+def _shortcut(pg: PlanningGrid, here: np.ndarray, pts: np.ndarray, exempt: float) -> np.ndarray:
+    """Drop the path cells that line of sight makes unnecessary; keep the corners."""
+    out = []
+    anchor = here
+    first = True
+    i = 0
+    n = len(pts)
+    while i < n:
+        j = i
+        while j + 1 < n and pg.is_flyable(anchor, pts[j + 1], exempt if first else 0.0):
+            j += 1
+        out.append(pts[j])
+        anchor = pts[j]
+        first = False
+        i = j + 1
+    return np.array(out)

@@ -1,0 +1,202 @@
+"""Wall following (the paper's Algorithm 1): keep a wall on one side at a set distance.
+
+Algorithm 1 loops "if no wall is sensed ahead: adjust the turning velocity, the forward
+velocity and the altitude; else turn 90 degrees". Our reading, for the default
+``side = "right"`` (the wall on the vehicle's right, the right-hand rule):
+
+* The side wall is the LIDAR returns at bearings 45-135 degrees to that side within
+  ``lost_distance_m``; a line fitted through them (principal axis) gives the wall's angle to
+  the heading and the vehicle's perpendicular distance to it.
+* **Follow**: the yaw rate turns the heading parallel to the wall and steers the distance
+  toward ``wall_distance_m`` (``angle_gain``, ``distance_gain``); the forward speed slows as
+  the wall ahead comes near; the altitude is held. A small sideways speed
+  (``lateral_gain``) also corrects the distance: a quadrotor can strafe, a ground robot
+  cannot (set it to 0 for the pure algorithm).
+* **Wall ahead** (returns in the vehicle's swept width nearer than ``front_distance_m``):
+  stop and turn 90 degrees away from the wall side (Algorithm 1's "turn 90 degrees right" is
+  written for a robot keeping the wall on its left; the right-hand version turns left).
+* **Wall lost** (nothing on the side at the perpendicular bearing, e.g. a door or the
+  wall's end): fly on ``corner_advance_m``, turn 90 degrees toward the wall side and fly
+  forward until a side wall appears again: the vehicle goes round outer corners and into
+  doors on its wall side.
+* **Seek** (at the start): fly straight ahead until a wall is ahead, then turn as above.
+
+Every 90-degree turn is a stop (the paper counts wall following's stops at corners). The
+algorithm keeps no map; it ends itself (``done``, reason ``"circuit_closed"``) when it comes
+back within ``circuit_return_m`` of where it first took up a wall, after at least
+``circuit_min_path_m`` of path: from there it would only repeat itself.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from slam_uav.config import WallConfig
+from slam_uav.nav.base import (
+    NavInput,
+    NavVisuals,
+    ScanView,
+    heading_command,
+    transform_xy,
+    wrap_angle,
+)
+from slam_uav.types import VelocityCommand
+
+SWEPT_HALF_WIDTH_M = 0.45
+"""Half-width of the corridor ahead checked for a wall: the airframe (0.32 m) and a margin."""
+TURN_DONE_RAD = math.radians(4.0)
+LOST_CONE_RAD = math.radians(12.0)
+"""The side wall counts as lost when no return lies within this of the perpendicular."""
+
+
+def side_wall(scan: ScanView, side: float, max_range_m: float) -> tuple[float, float] | None:
+    """``(angle_rad, distance_m)`` of the wall on ``side`` (+1 left, -1 right), body frame.
+
+    Angle of the wall's direction to the heading (0 = parallel), distance from the body centre
+    to the fitted line; None when fewer than 5 returns lie there.
+    """
+    b = scan.bearings_rad
+    r = scan.ranges_m
+    sel = (
+        np.isfinite(r)
+        & (r < max_range_m)
+        & (side * b >= math.radians(45))
+        & (side * b <= math.radians(135))
+    )
+    if np.count_nonzero(sel) < 5:
+        return None
+    pts = np.column_stack((r[sel] * np.cos(b[sel]), r[sel] * np.sin(b[sel])))
+    centre = pts.mean(axis=0)
+    cov = np.cov((pts - centre).T)
+    w, v = np.linalg.eigh(cov)
+    direction = v[:, 1]
+    if direction[0] < 0:
+        direction = -direction
+    angle = math.atan2(direction[1], direction[0])
+    normal = np.array([-direction[1], direction[0]])
+    distance = abs(float(normal @ centre))
+    return angle, distance
+
+
+def front_distance(scan: ScanView, half_width_m: float = SWEPT_HALF_WIDTH_M) -> float:
+    """Nearest return ahead within the vehicle's swept width, along the heading, m."""
+    p = scan.points_xy
+    if len(p) == 0:
+        return math.inf
+    sel = (p[:, 0] > 0.0) & (np.abs(p[:, 1]) < half_width_m)
+    return float(p[sel, 0].min()) if sel.any() else math.inf
+
+
+class WallFollower:
+    """Entry point :meth:`step`; see the module docstring."""
+
+    def __init__(self, cfg: WallConfig, altitude_m: float) -> None:
+        self.cfg = cfg
+        self.altitude_m = altitude_m
+        self.side = -1.0 if cfg.side == "right" else 1.0
+        self.stops = 0
+        self.done = False
+        self.done_reason: str | None = None
+        self.mode = "seek"
+        self._yaw_goal = 0.0
+        self._after_turn = "follow"
+        self._advance_from: np.ndarray | None = None
+        self._first_contact: np.ndarray | None = None
+        self._path_m = 0.0
+        self._last_xy: np.ndarray | None = None
+        self._left_start = False
+
+    def step(self, inp: NavInput) -> VelocityCommand:
+        cfg = self.cfg
+        here = np.array([inp.pose.x, inp.pose.y])
+        if self._last_xy is not None:
+            self._path_m += float(np.hypot(*(here - self._last_xy)))
+        self._last_xy = here
+        if self.done or inp.scan is None:
+            return self._command(0.0, 0.0, 0.0, inp)
+        self._check_circuit(here)
+        scan = inp.scan
+        ahead = front_distance(scan)
+        if self.mode == "turn":
+            err = wrap_angle(self._yaw_goal - inp.pose.yaw)
+            if abs(err) < TURN_DONE_RAD:
+                self.mode = self._after_turn
+            rate = heading_command(inp.pose, self._yaw_goal, cfg.yaw_gain, cfg.max_yaw_rate_rps)
+            return self._command(0.0, 0.0, rate, inp)
+        if ahead < cfg.front_distance_m:  # a wall ahead: turn away from the wall side
+            return self._start_turn(inp, -self.side, "follow")
+        wall = side_wall(scan, self.side, cfg.lost_distance_m)
+        perpendicular = scan.min_range_in(
+            *sorted(
+                (
+                    self.side * (math.pi / 2 - LOST_CONE_RAD),
+                    self.side * (math.pi / 2 + LOST_CONE_RAD),
+                )
+            )
+        )
+        forward = cfg.speed_mps * float(np.clip((ahead - cfg.front_distance_m) / 1.0, 0.25, 1.0))
+        if self.mode == "seek":
+            return self._command(forward, 0.0, 0.0, inp)
+        if self.mode == "advance":  # past a wall's end: fly on, then turn round it
+            assert self._advance_from is not None
+            if float(np.hypot(*(here - self._advance_from))) >= cfg.corner_advance_m:
+                return self._start_turn(inp, self.side, "reacquire")
+            return self._command(min(forward, 0.4), 0.0, 0.0, inp)
+        if self.mode == "reacquire":  # round the corner: straight on until a side wall
+            if wall is not None and perpendicular < cfg.lost_distance_m:
+                self.mode = "follow"
+            return self._command(forward, 0.0, 0.0, inp)
+        # follow
+        if self._first_contact is None:
+            self._first_contact = here.copy()
+            self._path_m = 0.0
+        if wall is None or perpendicular > cfg.lost_distance_m:
+            self.mode, self._advance_from = "advance", here.copy()
+            return self._command(min(forward, 0.4), 0.0, 0.0, inp)
+        angle, distance = wall
+        err = distance - cfg.wall_distance_m  # > 0: too far from the wall
+        rate = cfg.angle_gain * angle + self.side * cfg.distance_gain * err
+        rate = max(-cfg.max_yaw_rate_rps, min(cfg.max_yaw_rate_rps, rate))
+        lateral = float(np.clip(self.side * cfg.lateral_gain * err, -0.3, 0.3))
+        return self._command(forward, lateral, rate, inp)
+
+    def _start_turn(self, inp: NavInput, direction: float, then: str) -> VelocityCommand:
+        self.stops += 1
+        self.mode = "turn"
+        self._after_turn = then
+        self._yaw_goal = wrap_angle(inp.pose.yaw + direction * math.pi / 2)
+        return self._command(0.0, 0.0, 0.0, inp)
+
+    def _check_circuit(self, here: np.ndarray) -> None:
+        if self._first_contact is None:
+            return
+        d = float(np.hypot(*(here - self._first_contact)))
+        if d > 2.0 * self.cfg.circuit_return_m:
+            self._left_start = True
+        if (
+            self._left_start
+            and self._path_m >= self.cfg.circuit_min_path_m
+            and d < self.cfg.circuit_return_m
+        ):
+            self.done, self.done_reason = True, "circuit_closed"
+
+    def _command(
+        self, forward: float, lateral: float, rate: float, inp: NavInput
+    ) -> VelocityCommand:
+        c, s = math.cos(inp.pose.yaw), math.sin(inp.pose.yaw)
+        vx, vy = c * forward - s * lateral, s * forward + c * lateral
+        return VelocityCommand(vx, vy, self.altitude_m, rate, "world")
+
+    def reframe(self, old_in_new: np.ndarray) -> None:
+        t = np.asarray(old_in_new, dtype=float)
+        self._yaw_goal = wrap_angle(self._yaw_goal + float(t[2]))
+        for name in ("_advance_from", "_first_contact", "_last_xy"):
+            p = getattr(self, name)
+            if p is not None:
+                setattr(self, name, transform_xy(t, p)[0])
+
+    def visuals(self) -> NavVisuals:
+        goal = None if self._first_contact is None else self._first_contact
+        return NavVisuals(goal_xy=goal)

@@ -1,0 +1,79 @@
+"""Horizontal position and velocity of the body for the flight controller, from IMU + odometry.
+
+The scan odometry gives a precise pose 40 times a second but no velocity, and differencing it
+amplifies its millimetre noise into decimetres per second. This filter is a constant-velocity
+Kalman filter per horizontal axis, driven by the accelerometer between scans (the horizontal
+part of the specific force, levelled with the estimated roll/pitch and turned by the odometry
+heading) and corrected by the odometry position at every scan. Both axes share one 2x2
+covariance because they see the same noise and the same measurements.
+
+Frame: the odometry frame (KISS-ICP's, metres); the estimator maps the result into the map
+frame. No bias state: the scan corrections arrive every 25 ms, so an accelerometer bias of
+``b`` m/s^2 only shifts the velocity by about ``b`` x the filter's time constant (~0.1 s).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+class PlanarMotionFilter:
+    """``[p, v]`` per axis (x, y), odometry frame, m and m/s.
+
+    ``accel_sigma_mps2`` is the white acceleration noise driving the model (accelerometer noise
+    plus mis-levelling and vibration), ``position_sigma_m`` the odometry position noise.
+    """
+
+    def __init__(self, accel_sigma_mps2: float = 0.5, position_sigma_m: float = 0.005) -> None:
+        self._q = accel_sigma_mps2**2
+        self._r = position_sigma_m**2
+        self._x = np.zeros((2, 2))  # rows: axis x, y; columns: position, velocity
+        self._p = np.diag([1.0, 1.0])
+        self.initialised = False
+
+    @property
+    def position_m(self) -> np.ndarray:
+        """Filtered position (x, y), odometry frame, m."""
+        return self._x[:, 0].copy()
+
+    @property
+    def velocity_mps(self) -> np.ndarray:
+        """Filtered velocity (vx, vy), odometry frame, m/s."""
+        return self._x[:, 1].copy()
+
+    def predict(self, accel_xy_mps2: np.ndarray, dt: float) -> None:
+        """Propagate by ``dt`` s under horizontal acceleration ``accel_xy_mps2`` (odom frame)."""
+        if not self.initialised or dt <= 0.0:
+            return
+        a = np.asarray(accel_xy_mps2, dtype=float)
+        x = self._x
+        x[:, 0] += x[:, 1] * dt + 0.5 * a * dt * dt
+        x[:, 1] += a * dt
+        f = np.array([[1.0, dt], [0.0, 1.0]])
+        g = np.array([[0.5 * dt * dt], [dt]])
+        self._p = f @ self._p @ f.T + self._q * (g @ g.T)
+
+    def update(self, position_xy_m: np.ndarray) -> None:
+        """Correct with an odometry position (x, y), odometry frame, m."""
+        z = np.asarray(position_xy_m, dtype=float)
+        if not self.initialised:
+            self._x[:, 0] = z
+            self._x[:, 1] = 0.0
+            self._p = np.diag([self._r, 1.0])
+            self.initialised = True
+            return
+        p = self._p
+        s = p[0, 0] + self._r
+        k = p[:, 0] / s  # gain (2,) for position and velocity
+        innovation = z - self._x[:, 0]
+        self._x += np.outer(innovation, k)
+        self._p = p - np.outer(k, p[0, :])
+        self._p = 0.5 * (self._p + self._p.T)
+
+
+def rotate_xy(yaw_rad: float, xy: np.ndarray) -> np.ndarray:
+    """``xy`` (2,) turned by ``yaw_rad`` counter-clockwise."""
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    return np.array([c * xy[0] - s * xy[1], s * xy[0] + c * xy[1]])
