@@ -344,7 +344,10 @@ class TargetConfig(Section):
         0.45, gt=0.0, le=5.0, description="drone radius (0.32 m) + margin, from occupied cells"
     )
     min_frontier_cells: int = Field(
-        4, ge=1, le=10000, description="frontier clusters smaller than this are noise"
+        6, ge=1, le=10000, description="frontier clusters (lattice cells) smaller are noise"
+    )
+    min_unknown_area_m2: float = Field(
+        0.1, ge=0.0, le=100.0, description="unknown regions smaller than this are holes, not space"
     )
     visit_radius_m: float = Field(
         1.0, gt=0.0, le=10.0, description="candidates this near a visited destination are done"

@@ -343,7 +343,9 @@ class Mission:
                 evaluator.raster,
                 start.xy,
             )
-            if estimator.initialised:
+            if estimator.initialised and (
+                not evaluator.series or evaluator.series[-1][0] < sim_time
+            ):
                 evaluator.measure(sim_time, estimator.grid)
         results: dict[str, Any] = {
             "world": self.spec.name,

@@ -4,9 +4,12 @@ A lattice cell of the :class:`~slam_uav.nav.planning_grid.PlanningGrid` is a can
 
 * CheckOccupancy: it is free,
 * CheckClearance: it is flyable (free with the vehicle's clearance to occupied cells),
-* it borders unknown space (one of its 8 neighbours is unknown: a frontier cell), in a
-  frontier cluster (8-connected) of at least ``min_cluster_cells`` cells: single cells next
-  to a speck of unobserved floor are noise, not unexplored space,
+* it borders unknown space: one of its 8 neighbours is unknown, in an unknown region of at
+  least ``min_unknown_cells`` cells (far from the scanner the beams spread apart and leave
+  specks of unobserved floor between them: holes, not unexplored space),
+* its frontier cluster (the 8-connected free cells bordering unknown space, with or without
+  clearance) has at least ``min_cluster_cells`` cells (a doorway seen edge-on is a cluster
+  the width of the door, of which only the middle has the clearance),
 * CheckAlreadyVisitedList: it is farther than ``visit_radius_m`` from every destination
   already reached (and from every blacklisted one),
 * CheckToBeVisitedList: each cell appears once (the list is rebuilt from the map each time
@@ -25,17 +28,27 @@ from slam_uav.nav.planning_grid import PlanningGrid
 _EIGHT = np.ones((3, 3), dtype=bool)
 
 
-def frontier_mask(pg: PlanningGrid, min_cluster_cells: int) -> np.ndarray:
-    """Flyable cells next to unknown space, in clusters of at least ``min_cluster_cells``."""
-    near_unknown = ndimage.binary_dilation(pg.unknown, structure=_EIGHT)
-    frontier = pg.flyable & near_unknown
+def frontier_mask(
+    pg: PlanningGrid, min_cluster_cells: int, min_unknown_cells: int = 1
+) -> np.ndarray:
+    """Flyable frontier cells; see the module docstring for the two size thresholds."""
+    unknown = _without_small_regions(pg.unknown, min_unknown_cells)
+    near_unknown = ndimage.binary_dilation(unknown, structure=_EIGHT)
+    frontier = pg.free & near_unknown
     if min_cluster_cells > 1 and frontier.any():
-        labels, n = ndimage.label(frontier, structure=_EIGHT)
-        sizes = np.bincount(labels.ravel(), minlength=n + 1)
-        keep = sizes >= min_cluster_cells
-        keep[0] = False
-        frontier = keep[labels]
-    return frontier
+        frontier = _without_small_regions(frontier, min_cluster_cells)
+    return frontier & pg.flyable
+
+
+def _without_small_regions(mask: np.ndarray, min_cells: int) -> np.ndarray:
+    """``mask`` minus its 8-connected regions of fewer than ``min_cells`` cells."""
+    if min_cells <= 1 or not mask.any():
+        return mask
+    labels, n = ndimage.label(mask, structure=_EIGHT)
+    sizes = np.bincount(labels.ravel(), minlength=n + 1)
+    keep = sizes >= min_cells
+    keep[0] = False
+    return keep[labels]
 
 
 def find_open_spaces(
@@ -44,9 +57,10 @@ def find_open_spaces(
     blacklist_xy: np.ndarray,
     visit_radius_m: float,
     min_cluster_cells: int,
+    min_unknown_cells: int = 1,
 ) -> np.ndarray:
     """Candidate destinations, world xy (N, 2), m; see the module docstring."""
-    rows, cols = np.nonzero(frontier_mask(pg, min_cluster_cells))
+    rows, cols = np.nonzero(frontier_mask(pg, min_cluster_cells, min_unknown_cells))
     xy = pg.centre_of(rows, cols)
     excluded = np.vstack(
         [

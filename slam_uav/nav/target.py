@@ -122,6 +122,7 @@ class TargetPlanner:
             np.array(self.blacklist).reshape(-1, 2),
             self.cfg.visit_radius_m,
             self.cfg.min_frontier_cells,
+            max(1, round(self.cfg.min_unknown_area_m2 / pg.resolution_m**2)),
         )
 
     def _plan(self, pg: PlanningGrid, here: np.ndarray, target: np.ndarray) -> np.ndarray | None:

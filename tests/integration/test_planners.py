@@ -1,0 +1,77 @@
+"""Each planner flies the small world on the live estimate and ends the run; determinism; the
+planners' inputs come from the estimator, never from ground truth."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from slam_uav import mission as mission_mod
+from slam_uav.config import load_config
+from slam_uav.errors import UserError
+from slam_uav.mission import Mission
+from slam_uav.sim.world_spec import load_world_spec
+
+
+def run(nav: str, seed: int = 0, *overrides: str):
+    cfg = load_config(None, [f"seed={seed}", "mission.max_time_s=150", *overrides])
+    return Mission(load_world_spec("small"), nav, 0, cfg).run()
+
+
+@pytest.mark.parametrize("nav", ["target", "wall", "explore"])
+def test_planner_maps_the_small_world(nav):
+    res = run(nav).results
+    assert res["localisation"] == "estimate"
+    assert res["collisions"] == 0
+    assert res["completed"], res["reason"]
+    assert res["coverage"] >= 0.95
+    assert res["sim_time_s"] < 150
+    assert res["ate_rmse_m"] < 0.1
+    assert res["coverage_series"] and res["coverage_series"][-1][1] == pytest.approx(
+        res["coverage"], abs=1e-4
+    )
+
+
+def test_same_seed_same_results():
+    a = run("target", 3).results
+    b = run("target", 3).results
+    for r in (a, b):
+        for key in ("wall_time_s", "real_time_factor", "slam", "nav_stats"):
+            r.pop(key)
+    assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+
+
+def test_planner_input_is_the_estimate_not_the_truth(monkeypatch):
+    """Every NavInput pose is the estimator's own, and differs from the truth by a real
+    (non-zero, small) estimation error."""
+    seen = []
+    original = mission_mod.nav_input
+
+    def spy(est, scan, lidar_xy):
+        inp = original(est, scan, lidar_xy)
+        assert inp.grid is est.grid
+        assert np.allclose(inp.pose.as_array(), est.current_pose())
+        if est.initialised:  # aligned with the world: comparable with the truth
+            seen.append((inp.t, inp.pose.as_array()))
+        return inp
+
+    monkeypatch.setattr(mission_mod, "nav_input", spy)
+    out = run("target", 0, "mission.max_time_s=40", "mission.coverage_complete=1.0")
+    truth = out.trajectory_gt
+    t = np.array([s[0] for s in seen])
+    pose = np.array([s[1] for s in seen])
+    late = t > t[0] + 1.0  # after the alignment has settled
+    assert late.sum() > 20
+    gx = np.interp(t[late], truth.t, truth.xyz[:, 0])
+    gy = np.interp(t[late], truth.t, truth.xyz[:, 1])
+    err = np.hypot(pose[late, 0] - gx, pose[late, 1] - gy)
+    assert err.max() < 0.3
+    assert err.min() > 1e-4  # never the true pose itself
+
+
+def test_planners_need_slam():
+    cfg = load_config(None, ["slam.enabled=false"])
+    with pytest.raises(UserError, match="SLAM"):
+        Mission(load_world_spec("small"), "target", 0, cfg)
