@@ -5,12 +5,12 @@ See :mod:`slam_uav.eval.slam_bench` for the variants and the tables.
 
 from __future__ import annotations
 
-import multiprocessing
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
+from slam_uav.bench.executor import run_cases
 from slam_uav.eval.slam_bench import VARIANTS
 
 
@@ -45,22 +45,6 @@ def run_sweep(
     base_overrides: tuple[str, ...] = (),
     on_done: Callable[[Case], None] | None = None,
 ) -> list[dict[str, Any]]:
-    """Every (world, seed, variant) case, in ``jobs`` worker processes (spawned, not forked)."""
+    """Every (world, seed, variant) case, in ``jobs`` worker processes, in case order."""
     cases = [Case(w, s, v) for w in worlds for s in seeds for v in VARIANTS]
-    runs: list[dict[str, Any]] = []
-    if jobs <= 1:
-        for case in cases:
-            runs.append(run_case(case, base_overrides))
-            if on_done:
-                on_done(case)
-    else:
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-            futures = {pool.submit(run_case, c, base_overrides): c for c in cases}
-            for fut in as_completed(futures):
-                runs.append(fut.result())
-                if on_done:
-                    on_done(futures[fut])
-    order = {(c.world, c.seed, c.variant): i for i, c in enumerate(cases)}
-    runs.sort(key=lambda r: order[(r["case"]["world"], r["case"]["seed"], r["case"]["variant"])])
-    return runs
+    return run_cases(partial(run_case, base_overrides=base_overrides), cases, jobs, on_done)

@@ -146,6 +146,7 @@ class Estimator:
         self.motion = PlanarMotionFilter()
         self._last_imu_t: float | None = None
         self._att_yaw_at_scan = 0.0
+        self._motion_xy_at_scan = np.zeros(2)
         self.map_frame_version = 0
         #: pose (x, y, yaw) of the previous map frame in the current one (identity at first)
         self.map_from_previous_frame = np.zeros(3)
@@ -203,7 +204,7 @@ class Estimator:
             else None
         )
         pts = level_scan(scan, rot, lidar_h, self.cfg.slam.odometry)
-        sensor_pose = self.odometry.register(pts)
+        sensor_pose = self.odometry.register(pts, self._predicted_sensor_delta())
         body = se2.compose(sensor_pose, se2.inverse(self._mount))
         self.log.odom_t.append(scan.t)
         self.log.odom_pose.append(body)
@@ -212,6 +213,7 @@ class Estimator:
         self._last_odom = body
         self._att_yaw_at_scan = self.attitude.yaw()
         self.motion.update(body[:2])
+        self._motion_xy_at_scan = self.motion.position_m
         points_body = se2.transform_points(self._mount, pts[:, :2]) if len(pts) else pts[:, :2]
 
         kf = self.keyframes.update(scan.t, body)
@@ -229,6 +231,23 @@ class Estimator:
             if kf is not None:
                 self.mapper.note_keyframe(kf.index, pose)
         self.log.scan_ms.append((time.perf_counter() - t0) * 1e3)
+
+    def _predicted_sensor_delta(self) -> np.ndarray | None:
+        """The level sensor frame's motion since the last scan as the IMU-driven motion filter
+        and the gyro predict it (previous sensor frame), or None before there is one."""
+        if self._last_odom is None or not self.motion.initialised:
+            return None
+        moved = self.motion.position_m - self._motion_xy_at_scan
+        predicted_body = np.array(
+            [
+                self._last_odom[0] + moved[0],
+                self._last_odom[1] + moved[1],
+                self._last_odom[2] + (self.attitude.yaw() - self._att_yaw_at_scan),
+            ]
+        )
+        before = se2.compose(self._last_odom, self._mount)
+        after = se2.compose(predicted_body, self._mount)
+        return se2.between(before, after)
 
     # ------------------------------------------------------------------ keyframes and graph
 

@@ -126,9 +126,17 @@ class ScanOdometry:
         """Latest ``(x, y, yaw)`` of the level sensor frame in the odometry frame (a copy)."""
         return self._pose.copy()
 
-    def register(self, points_level: np.ndarray) -> np.ndarray:
+    def register(
+        self, points_level: np.ndarray, predicted_delta: np.ndarray | None = None
+    ) -> np.ndarray:
         """Register one levelled scan ``(N, 3)`` (level sensor frame, z = 0, m), its points
         in beam order (as :func:`~slam_uav.slam.scan_filter.level_scan` returns them).
+
+        ``predicted_delta`` (x, y, yaw; m, rad), if given, is the motion of the level sensor
+        frame since the previous scan as another source predicts it (the IMU-driven motion
+        filter), in that previous frame: ICP starts from it instead of KISS-ICP's constant-
+        velocity guess. In a corridor ICP is weak along the walls, and a wrong constant-
+        velocity guess there is what it may converge to.
 
         Returns the new pose ``(x, y, yaw)`` (m, m, rad) of the level sensor frame in the
         odometry frame. A degenerate scan (too few points) is not registered: the pose follows
@@ -146,14 +154,14 @@ class ScanOdometry:
             self._coast()
         else:
             self._predicted = 0
-            self._register(pts)
+            self._register(pts, predicted_delta)
             self._initialised = True
         self._pose = se2.from_matrix(self._kiss.last_pose)
         self.duration_s_last = time.perf_counter() - start
         self._durations.append(self.duration_s_last)
         return self._pose.copy()
 
-    def _register(self, pts: np.ndarray) -> None:
+    def _register(self, pts: np.ndarray, predicted_delta: np.ndarray | None = None) -> None:
         """One KISS-ICP step (as ``KissICP.register_frame``, see the module docstring)."""
         kiss, voxel = self._kiss, self.cfg.voxel_size_m
         selected = pts[neighbour_spacing(pts) <= SOURCE_MAX_SPACING_VOXELS * voxel]
@@ -161,7 +169,8 @@ class ScanOdometry:
             selected = pts
         source, _ = kiss.voxelize(selected)
         sigma = kiss.adaptive_threshold.get_threshold()
-        guess = kiss.last_pose @ kiss.last_delta
+        delta = kiss.last_delta if predicted_delta is None else se2.to_matrix(predicted_delta, 4)
+        guess = kiss.last_pose @ delta
         new_pose = kiss.registration.align_points_to_map(
             points=source,
             voxel_map=kiss.local_map,

@@ -1,0 +1,151 @@
+"""Tables for ``slam-uav bench nav`` (the runner is :mod:`slam_uav.bench.nav`).
+
+One row per mission: world, algorithm, start, seed and what results.json measured. The
+Markdown table gives, per world and algorithm, the completion rate, mean ± sample standard
+deviation of distance (true path, m) and time (sim s) over the runs, coverage, collisions,
+stops and ATE, beside the paper's own Tables 1 and 2 (Oral, Turgut, Arikan 2020: means and
+standard deviations over ten start positions in Gazebo).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+NAV_LABELS = {"target": "target-based", "wall": "wall following", "explore": "exploration"}
+
+PAPER: dict[tuple[str, str], dict[str, float]] = {
+    ("map1", "explore"): {"d": 38.0, "d_sd": 7.8, "t": 253.0, "t_sd": 52.0},
+    ("map1", "target"): {"d": 36.0, "d_sd": 5.9, "t": 247.0, "t_sd": 40.0},
+    ("map1", "wall"): {"d": 45.0, "d_sd": 8.2, "t": 312.0, "t_sd": 57.0},
+    ("map2", "target"): {"d": 103.0, "d_sd": 14.1, "t": 812.0, "t_sd": 110.0},
+    ("map2", "wall"): {"d": 182.0, "d_sd": 6.68, "t": 1393.0, "t_sd": 51.0},
+}
+"""The paper's Table 1 (Map 1) and Table 2 (Map 2); exploration failed on Map 2 there."""
+
+CSV_FIELDS = [
+    "world",
+    "nav",
+    "start",
+    "seed",
+    "completed",
+    "reason",
+    "distance_m",
+    "sim_time_s",
+    "coverage",
+    "collisions",
+    "stops",
+    "ate_rmse_m",
+    "map_precision",
+    "map_recall",
+    "safety_interventions",
+    "min_obstacle_distance_m",
+    "plan_ms_median",
+    "wall_time_s",
+    "real_time_factor",
+]
+
+
+def row_of(run: dict[str, Any]) -> dict[str, Any]:
+    """The CSV row of one mission."""
+    case, res = run["case"], run["results"]
+    slam = res.get("slam") or {}
+    stats = res.get("nav_stats") or {}
+    row = {**case, **{k: res.get(k) for k in CSV_FIELDS if k in res}}
+    row["map_precision"] = slam.get("map_precision")
+    row["map_recall"] = slam.get("map_recall")
+    for key in ("safety_interventions", "min_obstacle_distance_m", "plan_ms_median"):
+        row[key] = stats.get(key)
+    return row
+
+
+def _mean_sd(values: list[float], digits: int = 1) -> str:
+    vals = [float(v) for v in values if v is not None and np.isfinite(v)]
+    if not vals:
+        return "n/a"
+    if len(vals) == 1:
+        return f"{vals[0]:.{digits}f}"
+    return f"{np.mean(vals):.{digits}f} ± {np.std(vals, ddof=1):.{digits}f}"
+
+
+def table_markdown(rows: list[dict[str, Any]], commit: str | None) -> str:
+    """Per world: one line per algorithm, ours beside the paper's."""
+    out = io.StringIO()
+    out.write(f"# Navigation benchmark (commit {commit})\n\n")
+    out.write(
+        "Distance = true path length (m), time = sim s to the end of the run; mean ± sample "
+        "std over all runs of that algorithm (completed or not). Paper: Tables 1-2 of Oral et "
+        "al. (2020), mean ± std over 10 starts.\n\n"
+    )
+    for world in sorted({r["world"] for r in rows}):
+        wr = [r for r in rows if r["world"] == world]
+        starts = sorted({r["start"] for r in wr})
+        seeds = sorted({r["seed"] for r in wr})
+        out.write(
+            f"## {world} (starts {', '.join(map(str, starts))}; "
+            f"seeds {', '.join(map(str, seeds))})\n\n"
+        )
+        out.write(
+            "| algorithm | completed | distance m | time s | paper distance m | paper time s |"
+            " final coverage | collisions | stops | ATE m | how runs ended |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|\n"
+        )
+        for nav in ("target", "wall", "explore"):
+            nr = [r for r in wr if r["nav"] == nav]
+            if not nr:
+                continue
+            paper = PAPER.get((world, nav))
+            pd = (
+                f"{paper['d']:g} ± {paper['d_sd']:g}"
+                if paper
+                else "failed"
+                if world == "map2" and nav == "explore"
+                else "–"
+            )
+            pt = f"{paper['t']:g} ± {paper['t_sd']:g}" if paper else pd if pd == "failed" else "–"
+            done = sum(bool(r["completed"]) for r in nr)
+            reasons: dict[str, int] = {}
+            for r in nr:
+                reasons[str(r["reason"])] = reasons.get(str(r["reason"]), 0) + 1
+            ended = ", ".join(f"{k} {v}" for k, v in sorted(reasons.items()))
+            out.write(
+                f"| {NAV_LABELS.get(nav, nav)} | {done}/{len(nr)} | "
+                f"{_mean_sd([r['distance_m'] for r in nr])} | "
+                f"{_mean_sd([r['sim_time_s'] for r in nr])} | {pd} | {pt} | "
+                f"{_mean_sd([r['coverage'] for r in nr], 3)} | "
+                f"{sum(int(r['collisions'] or 0) for r in nr)} | "
+                f"{_mean_sd([r['stops'] for r in nr])} | "
+                f"{_mean_sd([r['ate_rmse_m'] for r in nr], 3)} | {ended} |\n"
+            )
+        target = [r["distance_m"] for r in wr if r["nav"] == "target"]
+        wall = [r["distance_m"] for r in wr if r["nav"] == "wall"]
+        if target and wall:
+            out.write(
+                f"\nTarget-based / wall-following mean distance: "
+                f"{np.mean(target) / np.mean(wall):.2f}\n"
+            )
+        out.write("\n")
+    return out.getvalue()
+
+
+def write_csv(rows: list[dict[str, Any]], path: Path) -> None:
+    from slam_uav.io.atomic import atomic_write_text
+
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=CSV_FIELDS)
+    writer.writeheader()
+    for r in rows:
+        writer.writerow({k: r.get(k) for k in CSV_FIELDS})
+    atomic_write_text(path, buf.getvalue())
+
+
+def write_runs_json(runs: list[dict[str, Any]], path: Path) -> None:
+    """Every run's case, results and decimated true path (what the figures are drawn from)."""
+    from slam_uav.io.atomic import atomic_write_text
+
+    atomic_write_text(path, json.dumps(runs))
