@@ -204,6 +204,113 @@ def bench_slam_cmd(
     out_console.print(f"wrote {out}/results.csv, table.md, position_error.png, runs.json")
 
 
+def _start_list(text: str) -> list[int]:
+    """``"0-9"``, ``"0,3,5"`` or a mix, as a list of start indices."""
+    out: list[int] = []
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        if "-" in part:
+            lo, _, hi = part.partition("-")
+            try:
+                a, b = int(lo), int(hi)
+            except ValueError:
+                raise UserError(f"--starts: '{part}' is not a range like 0-9") from None
+            if b < a:
+                raise UserError(f"--starts: empty range '{part}'")
+            out.extend(range(a, b + 1))
+        else:
+            out.extend(_int_list(part, "--starts"))
+    return out
+
+
+@bench_app.command("nav")
+def bench_nav_cmd(
+    worlds: Annotated[str, typer.Option(help="comma-separated world names")] = "map1,map2",
+    navs: Annotated[
+        str, typer.Option(help="comma-separated algorithms: target, wall, explore")
+    ] = "target,wall,explore",
+    starts: Annotated[str, typer.Option(help="start indices, e.g. 0-9 or 0,2,4")] = "0-9",
+    seeds: Annotated[str, typer.Option(help="comma-separated seeds")] = "0",
+    jobs: Annotated[int, typer.Option(help="worker processes [cores]")] = 0,
+    out: Annotated[Path, typer.Option(help="output folder")] = Path("runs/bench-nav"),
+    set_: Annotated[
+        list[str] | None, typer.Option("--set", help="config override for every run: key=value")
+    ] = None,
+) -> None:
+    """Navigation: worlds x algorithms x start positions x seeds, as in the paper's Tables 1-2."""
+    import os
+
+    from slam_uav.bench.nav import NavCase, run_nav_sweep
+    from slam_uav.eval.nav_bench import row_of, table_markdown, write_csv, write_runs_json
+    from slam_uav.eval.truth_map import truth_raster
+    from slam_uav.io.atomic import atomic_write_text
+    from slam_uav.mission import PLANNERS, git_commit, prepare_output_dir
+    from slam_uav.sim.world_spec import load_world_spec
+    from slam_uav.viz.figures import plot_nav_coverage, plot_nav_stops, plot_nav_trajectories
+
+    world_list = [w.strip() for w in worlds.split(",") if w.strip()]
+    specs = {w: load_world_spec(w) for w in world_list}
+    nav_list = [n.strip() for n in navs.split(",") if n.strip()]
+    for n in nav_list:
+        if n not in PLANNERS:
+            raise UserError(f"unknown algorithm '{n}' (known: {', '.join(PLANNERS)})")
+    start_list = _start_list(starts)
+    for spec in specs.values():
+        for st in start_list:
+            spec.check_start(st)
+    seed_list = _int_list(seeds, "--seeds")
+    overrides = tuple(set_ or [])
+    load_config(None, list(overrides))  # validate before spawning anything
+    if not (world_list and nav_list and start_list and seed_list):
+        raise UserError("nothing to run: worlds, algorithms, starts and seeds must be non-empty")
+    prepare_output_dir(out)
+    n_jobs = jobs if jobs > 0 else (os.cpu_count() or 1)
+    cases = [
+        NavCase(w, n, st, sd)
+        for w in world_list
+        for n in nav_list
+        for st in start_list
+        for sd in seed_list
+    ]
+    progress = Progress(
+        TextColumn("[bold]bench nav"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TextColumn("{task.fields[last]}"),
+        TimeElapsedColumn(),
+        console=console,
+    )
+    with progress:
+        task = progress.add_task("bench", total=len(cases), last="")
+
+        def done(case) -> None:
+            progress.update(
+                task, advance=1, last=f"{case.world} {case.nav} start {case.start} seed {case.seed}"
+            )
+
+        runs = run_nav_sweep(cases, n_jobs, overrides, done)
+    rows = [row_of(r) for r in runs]
+    write_csv(rows, out / "results.csv")
+    write_runs_json(runs, out / "runs.json")
+    table = table_markdown(rows, git_commit())
+    atomic_write_text(out / "table.md", table)
+    for w, spec in specs.items():
+        raster = truth_raster(spec)
+        plot_nav_trajectories(
+            runs,
+            w,
+            raster.occupied,
+            raster.origin_xy_m,
+            raster.resolution_m,
+            out / f"{w}_trajectories.png",
+        )
+        plot_nav_stops(runs, w, out / f"{w}_stops.png")
+        plot_nav_coverage(runs, w, out / f"{w}_coverage.png")
+    out_console.print(table)
+    out_console.print(f"wrote {out}/results.csv, table.md, runs.json and per-world figures")
+
+
 replay_app = typer.Typer(no_args_is_help=True, help="The estimator on recorded datasets.")
 app.add_typer(replay_app, name="replay")
 

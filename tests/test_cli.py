@@ -82,3 +82,25 @@ def test_worlds_lists_every_world():
     assert res.returncode == 0, res.stderr
     for name in ("map1", "map2", "small"):
         assert name in res.stdout
+
+
+BAD_BENCH_NAV = [
+    (["--navs", "teleport"], "unknown algorithm 'teleport'"),
+    (["--navs", "tour"], "unknown algorithm 'tour'"),
+    (["--worlds", "atlantis"], "unknown world 'atlantis'"),
+    (["--worlds", "small", "--starts", "3-1"], "empty range"),
+    (["--worlds", "small", "--starts", "0-x"], "not a range"),
+    (["--worlds", "small", "--starts", "42"], "start 42 out of range"),
+    (["--worlds", "small", "--seeds", "a"], "--seeds"),
+    (["--worlds", "small", "--set", "nav.target.speed_mps=-1"], "nav.target.speed_mps"),
+]
+
+
+@pytest.mark.parametrize(("args", "needle"), BAD_BENCH_NAV)
+def test_bad_bench_nav_input_is_one_line_exit_2(tmp_path, args, needle):
+    out = tmp_path / "bench"
+    res = slam_uav("bench", "nav", *args, "--out", str(out))
+    assert res.returncode == 2, res.stdout + res.stderr
+    lines = [ln for ln in (res.stdout + res.stderr).splitlines() if ln.strip()]
+    assert len(lines) == 1 and needle in lines[0], lines
+    assert not out.exists()

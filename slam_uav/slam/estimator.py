@@ -353,15 +353,18 @@ class Estimator:
             return self._init_sigma_m
         return float(np.sqrt(max(np.linalg.eigvalsh(cov[:2, :2]).max(), 0.0)))
 
-    def _try_initialise(self, index: int) -> None:
-        """Solve the world alignment once the odometry has flown far enough."""
+    def _try_initialise(self, index: int, force: bool = False) -> None:
+        """Solve the world alignment once the odometry has flown far enough (``force``: now,
+        with whatever ranges there are, however loose the heading)."""
         for r in self._pending:
             if r.odom is None:
                 continue
             tag = se2.transform_points(r.odom, self._tag_off[None, :2])[0]
             self._init_ranges.append((r.t, tag, r.anchor_id, r.range_m, r.tag_height_m, r, r.odom))
         self._pending = []
-        if self._path_m < self._next_init_try_m or len(self._init_ranges) < INIT_MIN_RANGES:
+        if len(self._init_ranges) < INIT_MIN_RANGES:
+            return
+        if self._path_m < self._next_init_try_m and not force:
             return
         self._next_init_try_m = self._path_m + INIT_RETRY_M
         # an even subsample bounds the cost of each attempt (12 headings x 3 robust solves)
@@ -386,7 +389,7 @@ class Estimator:
                 tag_xy[los], heights[los], anchors[los], ranges[los], sigma
             )
         yaw_sigma = float(np.sqrt(max(fit.covariance[2, 2], 0.0)))
-        if yaw_sigma > INIT_MAX_YAW_SIGMA_RAD and self._path_m < INIT_MAX_DISTANCE_M:
+        if yaw_sigma > INIT_MAX_YAW_SIGMA_RAD and self._path_m < INIT_MAX_DISTANCE_M and not force:
             return  # heading not pinned down yet (straight path): keep flying on odometry
         self.init_yaw_sigma_rad = yaw_sigma
         self.odom_to_world = fit.transform
@@ -487,7 +490,11 @@ class Estimator:
             self.mapper.rebuild(indices, poses, self.scans)
 
     def finish(self) -> None:
-        """End of the run: rebuild the map from the final keyframe estimates if they moved."""
+        """End of the run: align with the world now if that has not happened yet (a short run
+        whose heading was never pinned down), then rebuild the map from the final keyframe
+        estimates if they moved."""
+        if not self.initialised and self._kf_odom:
+            self._try_initialise(max(self._kf_odom), force=True)
         if self.initialised and self.graph.num_keyframes:
             self._maybe_rebuild(max(self._kf_odom), force_check=True)
 

@@ -55,3 +55,125 @@ def plot_slam_errors(runs: list[dict[str, Any]], path: Path, seed: int | None = 
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
+
+
+NAV_STYLE = {
+    "target": ("target-based", "tab:blue"),
+    "wall": ("wall following", "tab:red"),
+    "explore": ("exploration", "tab:green"),
+}
+
+
+def _nav_order(runs: list[dict[str, Any]]) -> list[str]:
+    present = {r["case"]["nav"] for r in runs}
+    return [n for n in NAV_STYLE if n in present] + sorted(present - set(NAV_STYLE))
+
+
+def plot_nav_trajectories(
+    runs: list[dict[str, Any]],
+    world: str,
+    occupied: Any,
+    origin_xy_m: tuple[float, float],
+    resolution_m: float,
+    path: Path,
+) -> None:
+    """The world's walls (truth raster ``occupied``, rows = y) with every run's true path, one
+    panel per algorithm (the paper's Figs. 3 and 6); start points marked."""
+    import numpy as np
+
+    navs = _nav_order([r for r in runs if r["case"]["world"] == world])
+    fig, axes = plt.subplots(1, len(navs), figsize=(6.5 * len(navs), 5.5), squeeze=False)
+    h, w = occupied.shape
+    extent = (
+        origin_xy_m[0],
+        origin_xy_m[0] + w * resolution_m,
+        origin_xy_m[1],
+        origin_xy_m[1] + h * resolution_m,
+    )
+    for ax, nav in zip(axes[0], navs, strict=True):
+        ax.imshow(occupied, origin="lower", extent=extent, cmap="Greys", interpolation="nearest")
+        label, color = NAV_STYLE.get(nav, (nav, "tab:purple"))
+        sel = [r for r in runs if r["case"]["world"] == world and r["case"]["nav"] == nav]
+        for r in sel:
+            xy = np.asarray(r["path_xy"], dtype=float).reshape(-1, 2)
+            if len(xy) == 0:
+                continue
+            ax.plot(xy[:, 0], xy[:, 1], color=color, lw=0.8, alpha=0.6)
+            ax.plot(xy[0, 0], xy[0, 1], "o", color="black", ms=3)
+        done = sum(bool(r["results"]["completed"]) for r in sel)
+        ax.set_title(f"{world}: {label} ({done}/{len(sel)} completed)")
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+
+
+def plot_nav_stops(runs: list[dict[str, Any]], world: str, path: Path) -> None:
+    """Time and distance at each stop: mean and standard deviation over runs, per algorithm
+    (the paper's Figs. 4-5 and 7-8). Stop k is averaged over the runs that reached it."""
+    import numpy as np
+
+    navs = _nav_order([r for r in runs if r["case"]["world"] == world])
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
+    for nav in navs:
+        label, color = NAV_STYLE.get(nav, (nav, "tab:purple"))
+        events = [
+            r["results"].get("stop_events") or []
+            for r in runs
+            if r["case"]["world"] == world and r["case"]["nav"] == nav
+        ]
+        n = max((len(e) for e in events), default=0)
+        for ax, key in zip(axes, ("t", "distance_m"), strict=True):
+            mean, sd, idx = [], [], []
+            for k in range(n):
+                vals = [e[k][key] for e in events if len(e) > k]
+                if not vals:
+                    continue
+                idx.append(k + 1)
+                mean.append(float(np.mean(vals)))
+                sd.append(float(np.std(vals, ddof=1)) if len(vals) > 1 else 0.0)
+            if idx:
+                ax.errorbar(idx, mean, yerr=sd, fmt="o-", color=color, label=label, capsize=3)
+    axes[0].set_ylabel("time [s]")
+    axes[1].set_ylabel("distance travelled [m]")
+    for ax in axes:
+        ax.set_xlabel("stop")
+        ax.grid(alpha=0.3)
+        ax.legend()
+    fig.suptitle(f"{world}: time and distance at each stop (mean ± std over runs)")
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+
+
+def plot_nav_coverage(runs: list[dict[str, Any]], world: str, path: Path) -> None:
+    """Coverage of the reachable free space against time, every run, per algorithm."""
+    fig, ax = plt.subplots(figsize=(8, 4.2))
+    seen = set()
+    for r in runs:
+        if r["case"]["world"] != world:
+            continue
+        nav = r["case"]["nav"]
+        label, color = NAV_STYLE.get(nav, (nav, "tab:purple"))
+        series = r["results"].get("coverage_series") or []
+        if not series:
+            continue
+        t = [p[0] for p in series]
+        c = [p[1] for p in series]
+        ax.plot(t, c, color=color, lw=1.0, alpha=0.7, label=None if nav in seen else label)
+        seen.add(nav)
+    ax.axhline(0.95, color="black", lw=0.8, ls="--", label="completion (0.95)")
+    ax.set_xlabel("sim time [s]")
+    ax.set_ylabel("coverage of reachable free area")
+    ax.set_ylim(0, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title(f"{world}: coverage over time")
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
