@@ -45,6 +45,7 @@ class PlanningGrid:
         else:
             self.clearance_m = np.full(self.occupied.shape, np.inf)
         self.flyable = self.free & (self.clearance_m >= clearance_m)
+        self._labels: np.ndarray | None = None
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -69,6 +70,30 @@ class PlanningGrid:
     def inside(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         n_rows, n_cols = self.shape
         return (rows >= 0) & (rows < n_rows) & (cols >= 0) & (cols < n_cols)
+
+    def reachable_from(self, here_xy: np.ndarray, targets_xy: np.ndarray) -> np.ndarray:
+        """Which ``targets_xy`` (N, 2) lie in the 4-connected flyable region of ``here_xy``
+        (or, if the vehicle stands in a blocked cell, of the nearest flyable cell within
+        the required clearance). Bool (N,)."""
+        targets_xy = np.asarray(targets_xy, dtype=float).reshape(-1, 2)
+        if self._labels is None:
+            self._labels, _ = ndimage.label(self.flyable)
+        labels = self._labels
+        r, c = (int(v[0]) for v in self.cell_of(np.asarray(here_xy, dtype=float)[None, :2]))
+        reach = max(1, math.ceil(self.required_clearance_m / self.resolution_m)) + 1
+        n_rows, n_cols = self.shape
+        window = labels[max(r - reach, 0) : r + reach + 1, max(c - reach, 0) : c + reach + 1]
+        if 0 <= r < n_rows and 0 <= c < n_cols and labels[r, c]:
+            own = {int(labels[r, c])}
+        else:
+            own = {int(v) for v in np.unique(window) if v}
+        if not own:
+            return np.zeros(len(targets_xy), dtype=bool)
+        tr, tc = self.cell_of(targets_xy)
+        inside = self.inside(tr, tc)
+        out = np.zeros(len(targets_xy), dtype=bool)
+        out[inside] = np.isin(labels[tr[inside], tc[inside]], list(own))
+        return out
 
     def is_flyable(self, a_xy: np.ndarray, b_xy: np.ndarray, exempt_start_m: float = 0.0) -> bool:
         """isFlyable (the paper's Algorithm 4): the straight segment a -> b (world m) crosses

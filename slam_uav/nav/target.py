@@ -67,6 +67,7 @@ class TargetPlanner:
         self._best_dist = math.inf
         self._best_t = 0.0
         self.plan_ms: list[float] = []
+        self._unreachable_since: float | None = None
 
     # ------------------------------------------------------------------ main loop
 
@@ -104,6 +105,16 @@ class TargetPlanner:
         if len(cands) == 0:
             self.done, self.done_reason = True, "explored"
             return
+        # A* can only reach the vehicle's own 4-connected flyable region (its diagonal moves
+        # need both orthogonal cells, so 8-moves add no reachability): candidates elsewhere
+        # wait until the map joins them up, instead of costing a failing search each
+        cands = cands[pg.reachable_from(here, cands)]
+        if len(cands) == 0:
+            self._unreachable_since = self._unreachable_since or inp.t
+            if inp.t - self._unreachable_since > self.cfg.stall_timeout_s:
+                self.done, self.done_reason = True, "unreachable"
+            return
+        self._unreachable_since = None
         order = np.argsort(np.hypot(*(cands - here).T), kind="stable")
         for k in order[:MAX_SELECT_TRIES]:
             target = cands[k]
