@@ -149,13 +149,33 @@ class GridConfig(Section):
     free_threshold: float = Field(0.35, gt=0.0, lt=0.5, description="probability: free")
     initial_size_m: float = Field(20.0, gt=1.0, le=1000.0, description="grows as needed")
     max_update_range_m: float = Field(
-        30.0, gt=0.0, le=200.0, description="beams are integrated up to this range"
+        10.0,
+        gt=0.0,
+        le=200.0,
+        description="m: beams are integrated up to this range (a longer beam clears up to here "
+        "and marks nothing); a ~1 deg heading error puts a hit further out more than 3 cells "
+        "off",
     )
     protect_hit_cells: bool = Field(
         False,
         description="a scan does not clear cells within one cell of its own hits (against "
         "corridor-wall erosion by grazing beams; map2 seed 1: recall 0.82 -> 0.86, precision "
         "0.91 -> 0.89, so off by default until benchmarked over seeds)",
+    )
+    surface_margin_m: float = Field(
+        0.05,
+        ge=0.0,
+        le=5.0,
+        description="m: a returning beam does not clear cells closer than this (perpendicular) "
+        "to the surface it hit, i.e. it stops clearing margin / cos(incidence) short of its "
+        "hit; covers the pose error so that grazing beams do not erase walls (0: off)",
+    )
+    surface_margin_per_m: float = Field(
+        0.0,
+        ge=0.0,
+        le=0.5,
+        description="m per m of range added to surface_margin_m (heading error moves far "
+        "surfaces further)",
     )
 
 
@@ -230,6 +250,14 @@ class SlamConfig(Section):
     loop_closure: LoopClosureConfig = Field(default_factory=LoopClosureConfig)
     rebuild_threshold_m: float = Field(
         0.1, gt=0.0, le=10.0, description="rebuild the grid when a correction moves keyframes more"
+    )
+    final_rebuild_threshold_m: float = Field(
+        0.0,
+        ge=0.0,
+        le=10.0,
+        description="at the end of a run, rebuild the grid from the keyframe scans at the final "
+        "estimates when a keyframe moved more than this (m) from its integration pose (0: on "
+        "any move; the online poses are centimetres worse than the smoothed ones)",
     )
     grid_log_rate_hz: float = Field(0.5, ge=0.0, le=50.0, description="occupancy grid recording")
     range_gate_sigmas: float = Field(

@@ -24,6 +24,11 @@ at once with numpy (no per-beam or per-cell Python loop). Every beam therefore v
 its cells exactly once, so no de-duplication is needed, and the work is proportional to the
 summed beam lengths (the scan), not to the map. The grid grows in chunks when a scan reaches
 outside it and never shrinks.
+
+A returning beam stops clearing ``surface_margin_m`` (perpendicular to the surface it hit, so
+``margin / cos(incidence)`` along the beam) short of its hit: the pose error displaces a scan by
+about a cell, and a beam grazing a wall would otherwise erase the wall's surface cells over a
+long stretch. The surface direction comes from the scan's own neighbouring endpoints.
 """
 
 from __future__ import annotations
@@ -41,6 +46,13 @@ _TIE_BREAK_CELLS = (3.1e-6, 7.3e-6)
 """Offset (cells; sub-micrometre at 5 cm) added to a beam's origin so that no beam passes exactly
 through a grid corner; an exact corner crossing would make the traversal count one diagonal
 cell twice and skip a side cell. Far below any sensor's resolution."""
+
+
+_NORMAL_HALF_WINDOW = 2
+"""Endpoints on either side (in bearing) that enter a surface-direction estimate."""
+
+_MIN_COS_INCIDENCE = 0.05
+"""Floor of the incidence cosine in the surface margin (a beam ~87 deg off the normal)."""
 
 
 class OccupancyGrid:
@@ -146,8 +158,10 @@ class OccupancyGrid:
         and ``hit`` (N,) bool whether a beam returned (``False`` for a no-return beam given at
         its maximum range: it frees its whole length and marks nothing occupied). Every cell a
         beam crosses gets ``log_odds_miss`` once per beam; the endpoint cell of a returning
-        beam gets ``log_odds_hit`` instead (that beam does not also clear it). Beams longer
-        than ``max_update_range_m`` are cut there and count as no-return. Beams with a
+        beam gets ``log_odds_hit`` instead (that beam does not also clear it). A returning
+        beam clears only up to its surface margin (see :meth:`_free_ends`; with
+        ``surface_margin_m = 0`` up to its hit cell). Beams longer than ``max_update_range_m``
+        are cut there and count as no-return. Beams with a
         non-finite endpoint are ignored. Cells are clamped to ``[log_odds_min, log_odds_max]``
         after the whole scan is added.
         """
@@ -162,7 +176,10 @@ class OccupancyGrid:
         if not finite.all():
             ends, hit = ends[finite], hit[finite]
         ends, hit = self._truncate(origin, ends, hit)
-        self._integrate(origin, ends, hit)
+        free_ends = ends
+        if self.config.surface_margin_m > 0.0 and hit.any():
+            free_ends = self._free_ends(origin, ends, hit)
+        self._integrate(origin, ends, free_ends, hit)
 
     def _truncate(
         self, origin: np.ndarray, ends: np.ndarray, hit: np.ndarray
@@ -179,17 +196,60 @@ class OccupancyGrid:
             hit = hit & ~too_long
         return ends, hit
 
-    def _integrate(self, origin: np.ndarray, ends: np.ndarray, hit: np.ndarray) -> None:
-        """Add the misses and hits of beams from ``origin`` to ``ends`` (world m), then clamp."""
+    def _free_ends(self, origin: np.ndarray, ends: np.ndarray, hit: np.ndarray) -> np.ndarray:
+        """Where each returning beam stops clearing (world m, ``(N, 2)``): short of its hit.
+
+        A beam tells that the space it crossed is free, but the surface it hit is only known
+        up to the pose error, which displaces the whole scan by about a cell. Cells closer to
+        the hit surface than ``margin = surface_margin_m + surface_margin_per_m * range`` (m,
+        measured perpendicular to the surface) may therefore be the surface itself, and the
+        beam does not clear them: it stops ``margin / cos(incidence)`` (at most its whole
+        length) before its hit. A beam meeting a wall squarely gives up a margin; a beam
+        grazing a corridor wall, which crosses the wall's surface cells over a long stretch
+        and would erase them, gives up that stretch. The incidence is the angle between the
+        beam and the surface normal, which is estimated from the scan itself: the principal
+        direction of the returning endpoints neighbouring in bearing (a window of
+        ``2 * _NORMAL_HALF_WINDOW + 1``). No-return beams are unchanged.
+        """
+        cfg = self.config
+        idx = np.flatnonzero(hit)
+        pts = ends[idx]
+        delta = pts - origin
+        rng = np.hypot(delta[:, 0], delta[:, 1])
+        order = np.argsort(np.arctan2(delta[:, 1], delta[:, 0]), kind="stable")
+        tangent = _window_direction(pts[order] - origin, _NORMAL_HALF_WINDOW)
+        cos_inc = np.empty(len(idx))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            beam = delta[order] / rng[order, None]
+            # |tangent x beam| = |sin(tangent, beam)| = cos(angle between beam and normal)
+            cos_inc[order] = np.abs(tangent[:, 0] * beam[:, 1] - tangent[:, 1] * beam[:, 0])
+            cos_inc = np.where(np.isfinite(cos_inc), cos_inc, 1.0)
+            margin = cfg.surface_margin_m + cfg.surface_margin_per_m * rng
+            keep = np.minimum(margin / np.maximum(cos_inc, _MIN_COS_INCIDENCE), rng)
+            scale = np.where(rng > 0.0, 1.0 - keep / rng, 0.0)
+        free_ends = ends.copy()
+        free_ends[idx] = origin + delta * scale[:, None]
+        return free_ends
+
+    def _integrate(
+        self, origin: np.ndarray, ends: np.ndarray, free_ends: np.ndarray, hit: np.ndarray
+    ) -> None:
+        """Add the misses of beams from ``origin`` to ``free_ends`` and the hits at ``ends``
+        (world m; a free end lies on its beam), then clamp.
+
+        A returning beam (``hit``) does not clear the cell its free part ends in (its hit
+        cell when the two ends coincide)."""
         res = self._res
         # continuous lattice coordinates (cells, world-anchored), origin nudged off corners
         u0 = origin[0] / res + _TIE_BREAK_CELLS[0]
         v0 = origin[1] / res + _TIE_BREAK_CELLS[1]
         c0, r0 = math.floor(u0), math.floor(v0)
-        u1, v1 = ends[:, 0] / res, ends[:, 1] / res
+        hit_c = np.floor(ends[hit, 0] / res).astype(np.int64)
+        hit_r = np.floor(ends[hit, 1] / res).astype(np.int64)
+        u1, v1 = free_ends[:, 0] / res, free_ends[:, 1] / res
         c1 = np.floor(u1).astype(np.int64)
         r1 = np.floor(v1).astype(np.int64)
-        box = _cell_box(c0, r0, c1, r1)
+        box = _cell_box(c0, r0, np.concatenate((c1, hit_c)), np.concatenate((r1, hit_r)))
         # one cell of padding: a rounding slip at a near-corner crossing stays on the grid
         self._grow_cells(box[0] - 1, box[1] - 1, box[2] + 1, box[3] + 1)
         # from here on, coordinates are grid-local (cell (0, 0) of the store)
@@ -208,7 +268,7 @@ class OccupancyGrid:
         _entered_cells(free[n_x:], ws, (v0, u0), (dv, du), r1, dr, count_y, (n_cols, 1))
 
         flat = self._log_odds.reshape(-1)
-        hit_flat = r1[hit] * n_cols + c1[hit]
+        hit_flat = (hit_r - self._row0) * n_cols + (hit_c - self._col0)
         if self.config.protect_hit_cells and len(hit_flat):
             free = self._unprotected(free, hit_flat, n_cols)
         miss = np.float32(self.config.log_odds_miss)
@@ -291,6 +351,24 @@ class OccupancyGrid:
         The three masks partition the grid. For "never observed" alone use ``values() == -1``.
         """
         return ~(self.occupied_mask() | self.free_mask())
+
+
+def _window_direction(pts: np.ndarray, half: int) -> np.ndarray:
+    """Unit principal direction (``(N, 2)``) of each point's window ``pts[i - half : i + half +
+    1]`` (the ends padded by repeating the first and last point), from windowed second
+    moments by cumulative sums: O(N), no per-point loop. NaN where a window is one point."""
+    n, w = len(pts), 2 * half + 1
+    padded = np.concatenate((np.repeat(pts[:1], half, 0), pts, np.repeat(pts[-1:], half, 0)))
+    padded = padded - pts.mean(axis=0)  # centred: second moments without cancellation
+    x, y = padded[:, 0], padded[:, 1]
+    csum = np.zeros((5, n + w))
+    np.cumsum(np.stack((x, y, x * x, x * y, y * y)), axis=1, out=csum[:, 1:])
+    mx, my, mxx, mxy, myy = (csum[:, w:] - csum[:, :n]) / w
+    sxx, sxy, syy = mxx - mx * mx, mxy - mx * my, myy - my * my
+    angle = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)
+    out = np.stack((np.cos(angle), np.sin(angle)), axis=-1)
+    out[(sxx + syy) <= 1e-12] = np.nan
+    return out
 
 
 def _logit(p: float) -> np.float32:

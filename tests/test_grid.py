@@ -15,11 +15,18 @@ RES = 0.05
 HIT, MISS = 0.85, -0.4
 
 
-def _grid(**overrides: float) -> OccupancyGrid:
-    """A grid whose scans do not shield their own hits: these tests check the plain ray walk
-    (the shield has a test of its own)."""
+def _plain(**overrides: float) -> GridConfig:
+    """A config for the plain ray walk: no shield of a scan's own hits, no surface margin and a
+    30 m update range (the shield and the margin have tests of their own)."""
     overrides.setdefault("protect_hit_cells", False)
-    return OccupancyGrid(GridConfig(**overrides), center_xy_m=(0.0, 0.0))
+    overrides.setdefault("surface_margin_m", 0.0)
+    overrides.setdefault("max_update_range_m", 30.0)
+    return GridConfig(**overrides)
+
+
+def _grid(**overrides: float) -> OccupancyGrid:
+    """A grid with the :func:`_plain` config (plus ``overrides``) centred on the origin."""
+    return OccupancyGrid(_plain(**overrides), center_xy_m=(0.0, 0.0))
 
 
 def _value_at(grid: OccupancyGrid, xy: tuple[float, float]) -> float:
@@ -170,9 +177,7 @@ def test_bad_inputs_and_non_finite_beams() -> None:
 
 
 def test_growth_keeps_old_content_at_its_world_place() -> None:
-    grid = OccupancyGrid(
-        GridConfig(initial_size_m=2.0, protect_hit_cells=False), center_xy_m=(0.0, 0.0)
-    )
+    grid = OccupancyGrid(_plain(initial_size_m=2.0), center_xy_m=(0.0, 0.0))
     assert grid.shape == (40, 40)
     assert grid.origin_xy_m == pytest.approx((-1.0, -1.0))
     origin = np.array([0.01, 0.02])
@@ -199,7 +204,7 @@ def test_growth_keeps_old_content_at_its_world_place() -> None:
 
 
 def test_world_cell_round_trip_and_lattice() -> None:
-    grid = OccupancyGrid(GridConfig(protect_hit_cells=False), center_xy_m=(3.33, -7.1))
+    grid = OccupancyGrid(_plain(), center_xy_m=(3.33, -7.1))
     ox, oy = grid.origin_xy_m
     assert round(ox / RES) * RES == pytest.approx(ox)  # lattice anchored at the world origin
     rng = np.random.default_rng(0)
@@ -261,7 +266,7 @@ def test_clear_and_copy() -> None:
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_matches_cell_by_cell_reference(seed: int) -> None:
-    cfg = GridConfig(initial_size_m=4.0, max_update_range_m=6.0, protect_hit_cells=False)
+    cfg = _plain(initial_size_m=4.0, max_update_range_m=6.0)
     grid = OccupancyGrid(cfg, center_xy_m=(0.0, 0.0))
     reference: dict[tuple[int, int], float] = {}
     rng = np.random.default_rng(seed)
@@ -293,3 +298,62 @@ def test_a_grazing_beam_does_not_clear_a_wall_the_same_scan_hits():
     assert _value_at(shielded, (2.02, 1.0)) > 0.0  # still occupied
     assert _value_at(shielded, (2.02, 1.0)) > _value_at(plain, (2.02, 1.0))
     assert _value_at(shielded, (1.0, 0.5)) < 0.0  # open space is still cleared
+
+
+# ------------------------------------------------------------------ surface margin
+
+
+def _wall_scan(xs: np.ndarray, y: float) -> np.ndarray:
+    return np.stack((xs, np.full_like(xs, y)), axis=1)
+
+
+def test_surface_margin_squarely_keeps_one_margin_before_the_hit() -> None:
+    """Beams hitting a wall x = 1.012 m head-on, one per cell row: with a 5 cm margin the cell
+    before the hit cell (0.95..1.0 m, 1.2 cm off the wall) keeps its value, the one before it
+    is cleared."""
+    origin = np.array([0.01, 0.025])
+    ends = _wall_scan(np.linspace(-0.175, 0.225, 9), 1.012)[:, ::-1]
+    hit = np.ones(9, dtype=bool)
+    plain, margin = _grid(), _grid(surface_margin_m=0.05)
+    for g in (plain, margin):
+        g.update_scan(origin, ends, hit)
+        assert _value_at(g, (1.02, 0.025)) == pytest.approx(HIT)
+        assert _value_at(g, (0.92, 0.025)) == pytest.approx(MISS)
+    assert _value_at(plain, (0.97, 0.025)) == pytest.approx(MISS)
+    assert _value_at(margin, (0.97, 0.025)) == 0.0
+
+
+def test_surface_margin_keeps_grazing_beams_off_the_wall_they_hit() -> None:
+    """Beams from the origin hit a wall along y = 0.501 m at 2..4 m, 76..83 deg off its normal.
+    Without a margin they cross the row just below the wall (0.45..0.5 m) and clear it over
+    metres; with a 6 cm margin they stop clearing margin / cos(incidence) short of their
+    hits, before that row, while the open space they crossed is still cleared."""
+    origin = np.array([0.0, 0.0])
+    ends = _wall_scan(np.linspace(2.0, 4.0, 41), 0.501)
+    hit = np.ones(len(ends), dtype=bool)
+    plain, margin = _grid(), _grid(surface_margin_m=0.06)
+    for g in (plain, margin):
+        g.update_scan(origin, ends, hit)
+    below = np.array([[x, 0.475] for x in np.arange(2.525, 4.0, RES)])
+    rows, cols = plain.world_to_cell(below)
+    assert (plain.log_odds[rows, cols] < 0.0).sum() >= 10
+    rows, cols = margin.world_to_cell(below)
+    assert (margin.log_odds[rows, cols] == 0.0).all()
+    assert _value_at(margin, (3.0, 0.52)) >= HIT - 1e-6
+    assert _value_at(margin, (1.0, 0.2)) < 0.0
+
+
+def test_surface_margin_grows_with_range_and_spares_no_return_beams() -> None:
+    origin = np.array([0.01, 0.025])
+    wall = _wall_scan(np.linspace(-0.175, 0.225, 9), 3.012)[:, ::-1]
+    open_beam = np.array([[0.01, -3.0]])
+    ends = np.vstack((wall, open_beam))
+    hit = np.r_[np.ones(9, dtype=bool), False]
+    near = _grid(surface_margin_m=0.05)
+    far = _grid(surface_margin_m=0.05, surface_margin_per_m=0.02)  # 0.11 m at 3 m
+    for g in (near, far):
+        g.update_scan(origin, ends, hit)
+        assert _value_at(g, (0.01, -2.98)) == pytest.approx(MISS)  # no-return: cleared fully
+    assert _value_at(near, (2.92, 0.025)) == pytest.approx(MISS)
+    assert _value_at(far, (2.92, 0.025)) == 0.0
+    assert _value_at(far, (2.87, 0.025)) == pytest.approx(MISS)

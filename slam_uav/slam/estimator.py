@@ -434,17 +434,29 @@ class Estimator:
         self.log.loop_edges.append((target, index))
         self._maybe_rebuild(index, force_check=True)
 
-    def _maybe_rebuild(self, index: int, force_check: bool = False) -> None:
+    def _maybe_rebuild(
+        self, index: int, force_check: bool = False, threshold_m: float | None = None
+    ) -> None:
         if not force_check and index % 10:
             return
+        if threshold_m is None:
+            threshold_m = self.cfg.slam.rebuild_threshold_m
         indices, poses = self.graph.indices, self.graph.poses()
-        if self.mapper.max_shift_m(indices, poses) > self.cfg.slam.rebuild_threshold_m:
+        if self.mapper.max_shift_m(indices, poses) > threshold_m:
             self.mapper.rebuild(indices, poses, self.scans)
 
     def finish(self) -> None:
-        """End of the run: rebuild the map from the final keyframe estimates if they moved."""
+        """End of the run: rebuild the map from the keyframe scans at the final (smoothed)
+        estimates when any keyframe moved more than ``final_rebuild_threshold_m`` from where
+        its scan was integrated. During the flight scans are integrated at the online pose;
+        the smoothed poses of the final graph are better, and a few centimetres matter on a
+        5 cm grid."""
         if self.initialised and self.graph.num_keyframes:
-            self._maybe_rebuild(max(self._kf_odom), force_check=True)
+            self._maybe_rebuild(
+                max(self._kf_odom),
+                force_check=True,
+                threshold_m=self.cfg.slam.final_rebuild_threshold_m,
+            )
 
     # ------------------------------------------------------------------ outputs
 
