@@ -126,7 +126,7 @@ class MissionConfig(Section):
         None, gt=0.0, le=36000.0, description="sim-time limit of a run; unset: the world's limit"
     )
     time_limits_s: dict[str, float] = Field(
-        default_factory=lambda: {"small": 400.0, "map1": 1200.0, "map2": 2400.0},
+        default_factory=lambda: {"small": 400.0, "map1": 900.0, "map2": 1200.0},
         description="per-world sim-time limit, s (worlds not listed: default_time_limit_s)",
     )
     default_time_limit_s: float = Field(1800.0, gt=0.0, le=36000.0)

@@ -1,0 +1,75 @@
+"""Scan geometry of the reactive planners: the wall fit, the wall ahead, openings (Eq. 1-3),
+obstacle avoidance (Eq. 5)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from slam_uav.nav.base import ScanView
+from slam_uav.nav.explore import avoidance_velocity, find_opening
+from slam_uav.nav.wall_follow import front_distance, side_wall
+from slam_uav.types import LidarScan
+
+ANGLES = np.linspace(-0.75 * math.pi, 0.75 * math.pi, 1081)
+
+
+def scan_of(ranges: np.ndarray) -> ScanView:
+    scan = LidarScan(0.0, ranges, float(ANGLES[0]), float(ANGLES[1] - ANGLES[0]), 0.1, 30.0)
+    return ScanView.from_scan(scan, np.zeros(2))
+
+
+def wall_ranges(normal_angle: float, distance: float) -> np.ndarray:
+    """Ranges to an infinite wall whose normal (from the sensor) points at ``normal_angle``."""
+    c = np.cos(ANGLES - normal_angle)
+    with np.errstate(divide="ignore"):
+        r = np.where(c > 1e-3, distance / c, np.inf)
+    r[r > 30.0] = np.inf
+    return r
+
+
+@pytest.mark.parametrize("tilt_deg", [-15.0, 0.0, 10.0])
+def test_side_wall_angle_and_distance(tilt_deg):
+    tilt = math.radians(tilt_deg)
+    view = scan_of(wall_ranges(-math.pi / 2 + tilt, 1.3))  # a wall on the right
+    angle, distance = side_wall(view, -1.0, 4.0)
+    assert distance == pytest.approx(1.3, abs=0.02)
+    assert angle == pytest.approx(tilt, abs=0.02)
+    assert side_wall(view, +1.0, 4.0) is None  # nothing on the left
+
+
+def test_front_distance_sees_only_the_swept_width():
+    view = scan_of(wall_ranges(0.0, 2.0))
+    assert front_distance(view) == pytest.approx(2.0, abs=0.01)
+    side = scan_of(wall_ranges(math.pi / 2, 1.0))  # a wall to the left is not ahead
+    assert math.isinf(front_distance(side))
+
+
+def test_opening_at_a_corner():
+    """A wall on the left that ends at 30 deg: the corner is where the range jumps."""
+    r = np.full(ANGLES.shape, np.inf)
+    left = np.radians(30.0) < ANGLES
+    r[left] = 3.0 / np.sin(ANGLES[left])  # wall y = 3
+    opening = find_opening(scan_of(r), 1.5, 1.0, math.radians(10.0))
+    assert opening is not None
+    r_corner, theta_c, theta_t = opening
+    assert theta_c == pytest.approx(math.radians(30), abs=math.radians(0.5))
+    assert r_corner == pytest.approx(3.0 / math.sin(math.radians(30)), rel=0.02)
+    assert theta_t == pytest.approx(theta_c - math.radians(10.0), abs=1e-9)  # the open side
+
+
+def test_no_opening_in_a_closed_round_room():
+    assert find_opening(scan_of(np.full(ANGLES.shape, 4.0)), 1.5, 1.0, 0.17) is None
+
+
+def test_avoidance_pushes_away_from_a_near_wall():
+    v = avoidance_velocity(scan_of(wall_ranges(0.0, 0.5)), 0.4, 1.5)
+    assert v[0] < -0.2 and abs(v[1]) < 0.05
+    sym = avoidance_velocity(
+        scan_of(np.minimum(wall_ranges(math.pi / 2, 1.0), wall_ranges(-math.pi / 2, 1.0))),
+        0.4,
+        1.5,
+    )
+    assert np.hypot(*sym) < 0.02  # a corridor's two walls cancel
