@@ -174,6 +174,7 @@ def bench_slam_cmd(
     overrides = tuple(set_ or [])
     load_config(None, list(overrides))  # validate before spawning anything
     prepare_output_dir(out)
+    commit = git_commit()  # the code that runs, before the sweep starts
     n_jobs = jobs if jobs > 0 else (os.cpu_count() or 1)
     total = len(world_list) * len(seed_list) * len(VARIANTS)
     progress = Progress(
@@ -192,7 +193,6 @@ def bench_slam_cmd(
 
         runs = run_sweep(world_list, seed_list, n_jobs, overrides, done)
     rows = [row for run in runs for row in rows_of(run)]
-    commit = git_commit()
     write_csv(rows, out / "results.csv")
     write_runs_json(runs, out / "runs.json")
     table = table_markdown(rows, commit)
@@ -265,6 +265,7 @@ def bench_nav_cmd(
     if not (world_list and nav_list and start_list and seed_list):
         raise UserError("nothing to run: worlds, algorithms, starts and seeds must be non-empty")
     prepare_output_dir(out)
+    commit = git_commit()  # the code that runs, before the sweep starts
     n_jobs = jobs if jobs > 0 else (os.cpu_count() or 1)
     cases = [
         NavCase(w, n, st, sd)
@@ -293,7 +294,7 @@ def bench_nav_cmd(
     rows = [row_of(r) for r in runs]
     write_csv(rows, out / "results.csv")
     write_runs_json(runs, out / "runs.json")
-    table = table_markdown(rows, git_commit())
+    table = table_markdown(rows, commit)
     atomic_write_text(out / "table.md", table)
     for w, spec in specs.items():
         raster = truth_raster(spec)

@@ -322,7 +322,7 @@ class WallConfig(Section):
     yaw_gain: float = Field(1.5, gt=0.0, le=10.0, description="P gain of 90-degree turns, 1/s")
     max_yaw_rate_rps: float = Field(0.8, gt=0.0, le=5.0)
     corner_advance_m: float = Field(
-        0.5, ge=0.0, le=5.0, description="flown on past a wall's end before turning round it"
+        0.35, ge=0.0, le=5.0, description="flown on past a wall's end before turning round it"
     )
     lateral_gain: float = Field(
         0.5, ge=0.0, le=5.0, description="sideways speed per m of distance error, 1/s (added)"

@@ -27,6 +27,7 @@ never see) finds the estimated map covering ``coverage_complete`` of the reachab
 
 from __future__ import annotations
 
+import functools
 import math
 import subprocess
 import time
@@ -109,20 +110,31 @@ def tour_waypoints(spec: WorldSpec, start_index: int, clearance_m: float = 0.45)
     )
 
 
+@functools.cache
 def git_commit() -> str | None:
-    """Commit of the source tree this code runs from, if it is a git checkout."""
-    try:
+    """Commit of the source tree this code runs from, if it is a git checkout, with
+    ``+dirty`` when tracked files differ from it. Cached: the first call of a process fixes it
+    (call it before long work so that later commits do not relabel what ran)."""
+
+    def git(*args: str) -> str:
         out = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"],
+            ["git", *args],
             cwd=Path(__file__).parent,
             capture_output=True,
             text=True,
             timeout=5,
             check=False,
         )
+        return out.stdout.strip()
+
+    try:
+        commit = git("rev-parse", "--short", "HEAD")
+        dirty = bool(git("status", "--porcelain", "--untracked-files=no"))
     except (OSError, subprocess.SubprocessError):
         return None
-    return out.stdout.strip() or None
+    if not commit:
+        return None
+    return commit + ("+dirty" if dirty else "")
 
 
 def _yaw_of(rotation: np.ndarray) -> float:
@@ -146,6 +158,7 @@ class Mission:
         if nav in PLANNERS and not cfg.slam.enabled:
             raise UserError(f"nav '{nav}' flies on the SLAM estimate: slam.enabled must be true")
         spec.check_start(start)
+        git_commit()  # fixed now: what this run's results will name
         self.spec, self.nav_name, self.start, self.cfg = spec, nav, start, cfg
         self.recorder = recorder if recorder is not None else NullRecorder()
         self.progress = progress
@@ -269,6 +282,8 @@ class Mission:
                 trajectory.append(t, out.truth.position_m, out.truth.quaternion_xyzw)
             if timers["coverage"].due(k) and estimator is not None and estimator.initialised:
                 cov = evaluator.measure(t, estimator.grid)
+                if self.recorder.enabled:
+                    self.recorder.log_scalars(t, frame, {"coverage": float(cov)})
                 if planner is not None and cov >= cfg.mission.coverage_complete:
                     completed, reason = True, "coverage"
                     break

@@ -47,6 +47,9 @@ from slam_uav.types import VelocityCommand
 SWEPT_HALF_WIDTH_M = 0.45
 """Half-width of the corridor ahead checked for a wall: the airframe (0.32 m) and a margin."""
 TURN_DONE_RAD = math.radians(4.0)
+ADVANCE_SPEED_MPS = 0.25
+"""Speed past a wall's end: slow, so that the vehicle stops about where the turn should be
+(from 0.4 m/s it overshot a 1.2 m door's centre by 0.25 m and met the far jamb)."""
 LOST_CONE_RAD = math.radians(12.0)
 """The side wall counts as lost when no return lies within this of the perpendicular."""
 
@@ -143,7 +146,7 @@ class WallFollower:
             assert self._advance_from is not None
             if float(np.hypot(*(here - self._advance_from))) >= cfg.corner_advance_m:
                 return self._start_turn(inp, self.side, "reacquire")
-            return self._command(min(forward, 0.4), 0.0, 0.0, inp)
+            return self._command(min(forward, ADVANCE_SPEED_MPS), 0.0, 0.0, inp)
         if self.mode == "reacquire":  # round the corner: straight on until a side wall
             if wall is not None and perpendicular < cfg.lost_distance_m:
                 self.mode = "follow"
@@ -154,7 +157,7 @@ class WallFollower:
             self._path_m = 0.0
         if wall is None or perpendicular > cfg.lost_distance_m:
             self.mode, self._advance_from = "advance", here.copy()
-            return self._command(min(forward, 0.4), 0.0, 0.0, inp)
+            return self._command(min(forward, ADVANCE_SPEED_MPS), 0.0, 0.0, inp)
         angle, distance = wall
         err = distance - cfg.wall_distance_m  # > 0: too far from the wall
         rate = cfg.angle_gain * angle + self.side * cfg.distance_gain * err
