@@ -142,30 +142,85 @@ def _int_list(text: str, what: str) -> list[int]:
         ) from None
 
 
+EXECUTOR_HELP = "where runs execute: local (process pool) or ray (a Ray cluster)"
+
+
+def _stored_sweep(
+    specs: list,
+    out: Path,
+    jobs: int,
+    executor: str,
+    address: str | None,
+    retry_failed: bool,
+    label: str,
+) -> list[dict]:
+    """Run ``specs`` through the result store in ``out/store``; the ok runs' results."""
+    import os
+
+    from slam_uav.bench.store import ResultStore
+    from slam_uav.bench.sweep import EXECUTORS, run_sweep
+
+    if executor not in EXECUTORS:
+        raise UserError(f"unknown executor '{executor}' (known: {', '.join(EXECUTORS)})")
+    if address is not None and executor != "ray":
+        raise UserError("--address is for --executor ray")
+    store = ResultStore(out / "store")
+    n_jobs = jobs if jobs > 0 else (os.cpu_count() or 1)
+    progress = Progress(
+        TextColumn(f"[bold]{label}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TextColumn("{task.fields[last]}"),
+        TimeElapsedColumn(),
+        console=console,
+    )
+    with progress:
+        task = progress.add_task(label, total=len(specs), last="")
+
+        def done(spec, status: str) -> None:
+            progress.update(
+                task,
+                advance=1,
+                last=f"{spec.world} {spec.algorithm} start {spec.start} seed {spec.seed}: {status}",
+            )
+
+        report = run_sweep(specs, store, n_jobs, executor, address, retry_failed, done)
+    console.print(
+        f"{label}: {report.ran} ran ({report.failed} failed), {report.reused} from the store, "
+        f"{report.skipped_failed} failed before (--retry-failed reruns them), "
+        f"{report.corrupt} corrupt records rerun",
+        markup=False,
+        highlight=False,
+    )
+    if report.lost:
+        raise UserError(
+            f"{report.lost} runs lost with their worker; finished runs are stored in "
+            f"{store.root}: run the same command again to resume"
+        )
+    return [r["result"] for r in report.records if r["status"] == "ok"]
+
+
 @bench_app.command("slam")
 def bench_slam_cmd(
     worlds: Annotated[str, typer.Option(help="comma-separated world names")] = "map1,map2",
     seeds: Annotated[str, typer.Option(help="comma-separated seeds")] = "0,1,2",
-    jobs: Annotated[int, typer.Option(help="worker processes [cores]")] = 0,
+    jobs: Annotated[int, typer.Option(help="worker processes / Ray CPUs [cores]")] = 0,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("runs/bench-slam"),
     set_: Annotated[
         list[str] | None, typer.Option("--set", help="config override for every run: key=value")
     ] = None,
+    executor: Annotated[str, typer.Option(help=EXECUTOR_HELP)] = "local",
+    address: Annotated[
+        str | None, typer.Option(help="Ray cluster address (HOST:PORT or auto)")
+    ] = None,
+    retry_failed: Annotated[bool, typer.Option("--retry-failed", help="rerun failed runs")] = False,
 ) -> None:
     """SLAM accuracy: odometry, trilateration, fused, fused + loop closures, heavy faults."""
-    import os
-
-    from slam_uav.bench.slam import run_sweep
-    from slam_uav.eval.slam_bench import (
-        VARIANTS,
-        rows_of,
-        table_markdown,
-        write_csv,
-        write_runs_json,
-    )
-    from slam_uav.mission import git_commit, prepare_output_dir
+    from slam_uav.bench.report import slam_report
+    from slam_uav.bench.store import RunSpec
+    from slam_uav.eval.slam_bench import VARIANTS
+    from slam_uav.mission import prepare_output_dir
     from slam_uav.sim.world_spec import load_world_spec
-    from slam_uav.viz.figures import plot_slam_errors
 
     world_list = [w.strip() for w in worlds.split(",") if w.strip()]
     for w in world_list:
@@ -174,34 +229,16 @@ def bench_slam_cmd(
     overrides = tuple(set_ or [])
     load_config(None, list(overrides))  # validate before spawning anything
     prepare_output_dir(out)
-    commit = git_commit()  # the code that runs, before the sweep starts
-    n_jobs = jobs if jobs > 0 else (os.cpu_count() or 1)
-    total = len(world_list) * len(seed_list) * len(VARIANTS)
-    progress = Progress(
-        TextColumn("[bold]bench slam"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total}"),
-        TextColumn("{task.fields[last]}"),
-        TimeElapsedColumn(),
-        console=console,
-    )
-    with progress:
-        task = progress.add_task("bench", total=total, last="")
-
-        def done(case) -> None:
-            progress.update(task, advance=1, last=f"{case.world} seed {case.seed} {case.variant}")
-
-        runs = run_sweep(world_list, seed_list, n_jobs, overrides, done)
-    rows = [row for run in runs for row in rows_of(run)]
-    write_csv(rows, out / "results.csv")
-    write_runs_json(runs, out / "runs.json")
-    table = table_markdown(rows, commit)
-    from slam_uav.io.atomic import atomic_write_text
-
-    atomic_write_text(out / "table.md", table)
-    plot_slam_errors(runs, out / "position_error.png")
+    specs = [
+        RunSpec("slam", w, v, 0, sd, overrides)
+        for w in world_list
+        for sd in seed_list
+        for v in VARIANTS
+    ]
+    runs = _stored_sweep(specs, out, jobs, executor, address, retry_failed, "bench slam")
+    table = slam_report(runs, out)
     out_console.print(table)
-    out_console.print(f"wrote {out}/results.csv, table.md, position_error.png, runs.json")
+    out_console.print(f"wrote {out}/results.csv, results.parquet, table.md, position_error.png")
 
 
 def _start_list(text: str) -> list[int]:
@@ -232,31 +269,31 @@ def bench_nav_cmd(
     ] = "target,wall,explore",
     starts: Annotated[str, typer.Option(help="start indices, e.g. 0-9 or 0,2,4")] = "0-9",
     seeds: Annotated[str, typer.Option(help="comma-separated seeds")] = "0",
-    jobs: Annotated[int, typer.Option(help="worker processes [cores]")] = 0,
+    jobs: Annotated[int, typer.Option(help="worker processes / Ray CPUs [cores]")] = 0,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("runs/bench-nav"),
     set_: Annotated[
         list[str] | None, typer.Option("--set", help="config override for every run: key=value")
     ] = None,
+    executor: Annotated[str, typer.Option(help=EXECUTOR_HELP)] = "local",
+    address: Annotated[
+        str | None, typer.Option(help="Ray cluster address (HOST:PORT or auto)")
+    ] = None,
+    retry_failed: Annotated[bool, typer.Option("--retry-failed", help="rerun failed runs")] = False,
 ) -> None:
     """Navigation: worlds x algorithms x start positions x seeds, as in the paper's Tables 1-2."""
-    import os
-
-    from slam_uav.bench.nav import NavCase, run_nav_sweep
-    from slam_uav.eval.nav_bench import row_of, table_markdown, write_csv, write_runs_json
-    from slam_uav.eval.truth_map import truth_raster
-    from slam_uav.io.atomic import atomic_write_text
-    from slam_uav.mission import PLANNERS, git_commit, prepare_output_dir
+    from slam_uav.bench.report import nav_report
+    from slam_uav.bench.store import RunSpec
+    from slam_uav.mission import PLANNERS, prepare_output_dir
     from slam_uav.sim.world_spec import load_world_spec
-    from slam_uav.viz.figures import plot_nav_coverage, plot_nav_stops, plot_nav_trajectories
 
     world_list = [w.strip() for w in worlds.split(",") if w.strip()]
-    specs = {w: load_world_spec(w) for w in world_list}
+    specs_by_world = {w: load_world_spec(w) for w in world_list}
     nav_list = [n.strip() for n in navs.split(",") if n.strip()]
     for n in nav_list:
         if n not in PLANNERS:
             raise UserError(f"unknown algorithm '{n}' (known: {', '.join(PLANNERS)})")
     start_list = _start_list(starts)
-    for spec in specs.values():
+    for spec in specs_by_world.values():
         for st in start_list:
             spec.check_start(st)
     seed_list = _int_list(seeds, "--seeds")
@@ -265,51 +302,49 @@ def bench_nav_cmd(
     if not (world_list and nav_list and start_list and seed_list):
         raise UserError("nothing to run: worlds, algorithms, starts and seeds must be non-empty")
     prepare_output_dir(out)
-    commit = git_commit()  # the code that runs, before the sweep starts
-    n_jobs = jobs if jobs > 0 else (os.cpu_count() or 1)
-    cases = [
-        NavCase(w, n, st, sd)
+    specs = [
+        RunSpec("nav", w, n, st, sd, overrides)
         for w in world_list
         for n in nav_list
         for st in start_list
         for sd in seed_list
     ]
-    progress = Progress(
-        TextColumn("[bold]bench nav"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total}"),
-        TextColumn("{task.fields[last]}"),
-        TimeElapsedColumn(),
-        console=console,
-    )
-    with progress:
-        task = progress.add_task("bench", total=len(cases), last="")
-
-        def done(case) -> None:
-            progress.update(
-                task, advance=1, last=f"{case.world} {case.nav} start {case.start} seed {case.seed}"
-            )
-
-        runs = run_nav_sweep(cases, n_jobs, overrides, done)
-    rows = [row_of(r) for r in runs]
-    write_csv(rows, out / "results.csv")
-    write_runs_json(runs, out / "runs.json")
-    table = table_markdown(rows, commit)
-    atomic_write_text(out / "table.md", table)
-    for w, spec in specs.items():
-        raster = truth_raster(spec)
-        plot_nav_trajectories(
-            runs,
-            w,
-            raster.occupied,
-            raster.origin_xy_m,
-            raster.resolution_m,
-            out / f"{w}_trajectories.png",
-        )
-        plot_nav_stops(runs, w, out / f"{w}_stops.png")
-        plot_nav_coverage(runs, w, out / f"{w}_coverage.png")
+    runs = _stored_sweep(specs, out, jobs, executor, address, retry_failed, "bench nav")
+    table = nav_report(runs, out)
     out_console.print(table)
-    out_console.print(f"wrote {out}/results.csv, table.md, runs.json and per-world figures")
+    out_console.print(f"wrote {out}/results.csv, results.parquet, table.md and per-world figures")
+
+
+@app.command("report")
+def report_cmd(
+    folder: Annotated[Path, typer.Argument(help="a bench output folder (with store/)")],
+) -> None:
+    """Rebuild table.md, the CSV/Parquet files and the figures from a sweep's result store."""
+    from slam_uav.bench.report import nav_report, slam_report
+    from slam_uav.bench.store import ResultStore
+
+    store = ResultStore(folder / "store")
+    if not store.records_dir.is_dir():
+        raise UserError(f"{folder} holds no result store (expected {store.records_dir})")
+    records = [r for r in store.records() if r["status"] == "ok"]
+    if store.corrupt:
+        console.print(
+            f"report: {len(store.corrupt)} corrupt records ignored (rerun the sweep to redo them)",
+            markup=False,
+        )
+    kinds = {r["spec"]["kind"] for r in records}
+    if not kinds:
+        raise UserError(f"the store in {folder} holds no finished run")
+
+    def order(r: dict) -> tuple:
+        spec = r["spec"]
+        return (spec["world"], spec["algorithm"], spec["start"], spec["seed"])
+
+    for kind in sorted(kinds):
+        runs = [r["result"] for r in sorted(records, key=order) if r["spec"]["kind"] == kind]
+        table = nav_report(runs, folder) if kind == "nav" else slam_report(runs, folder)
+        out_console.print(table)
+    out_console.print(f"wrote the report files into {folder}")
 
 
 replay_app = typer.Typer(no_args_is_help=True, help="The estimator on recorded datasets.")

@@ -6,10 +6,7 @@ See :mod:`slam_uav.eval.nav_bench` for the tables.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import partial
 from typing import Any
-
-from slam_uav.bench.executor import run_cases
 
 PATH_RATE_HZ = 4.0
 """Rate of the true path kept for the trajectory figures."""
@@ -38,13 +35,3 @@ def run_nav_case(case: NavCase, base_overrides: tuple[str, ...] = ()) -> dict[st
         "results": outcome.results,
         "path_xy": [[round(float(x), 3), round(float(y), 3)] for x, y in xy],
     }
-
-
-def run_nav_sweep(
-    cases: list[NavCase],
-    jobs: int,
-    base_overrides: tuple[str, ...] = (),
-    on_done=None,
-) -> list[dict[str, Any]]:
-    """Every case, in ``jobs`` worker processes; results in case order."""
-    return run_cases(partial(run_nav_case, base_overrides=base_overrides), cases, jobs, on_done)

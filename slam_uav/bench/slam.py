@@ -5,12 +5,9 @@ See :mod:`slam_uav.eval.slam_bench` for the variants and the tables.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
-from functools import partial
 from typing import Any
 
-from slam_uav.bench.executor import run_cases
 from slam_uav.eval.slam_bench import VARIANTS
 
 
@@ -36,15 +33,3 @@ def run_case(case: Case, base_overrides: tuple[str, ...] = ()) -> dict[str, Any]
     if outcome.estimator is not None:
         series = error_series(outcome.estimator, outcome.trajectory_gt, outcome.tag_offset_m)
     return {"case": case.__dict__, "results": outcome.results, "series": series}
-
-
-def run_sweep(
-    worlds: list[str],
-    seeds: list[int],
-    jobs: int,
-    base_overrides: tuple[str, ...] = (),
-    on_done: Callable[[Case], None] | None = None,
-) -> list[dict[str, Any]]:
-    """Every (world, seed, variant) case, in ``jobs`` worker processes, in case order."""
-    cases = [Case(w, s, v) for w in worlds for s in seeds for v in VARIANTS]
-    return run_cases(partial(run_case, base_overrides=base_overrides), cases, jobs, on_done)
