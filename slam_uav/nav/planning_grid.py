@@ -32,10 +32,15 @@ class PlanningGrid:
         factor = max(1, round(resolution_m / grid.resolution_m))
         self.factor = factor
         self.resolution_m = factor * grid.resolution_m
-        self.origin_xy_m = grid.origin_xy_m
         self.required_clearance_m = clearance_m
-        occ = _pool(grid.occupied_mask(), factor)
-        free_count = _pool_count(grid.free_mask(), factor)
+        # only the observed part of the grid (plus two lattice cells of unknown around it)
+        # matters: the grid grows in big chunks of unknown margin
+        lo, (r0, c0) = _observed_window(grid.log_odds, 2 * factor, factor)
+        gx, gy = grid.origin_xy_m
+        self.origin_xy_m = (gx + c0 * grid.resolution_m, gy + r0 * grid.resolution_m)
+        cfg = grid.config
+        occ = _pool(lo >= _logit(cfg.occupied_threshold), factor)
+        free_count = _pool_count(lo <= _logit(cfg.free_threshold), factor)
         self.occupied = occ > 0
         self.free = ~self.occupied & (free_count * 2 >= factor * factor)
         self.unknown = ~self.occupied & ~self.free
@@ -113,6 +118,28 @@ class PlanningGrid:
         if not inside.all():
             return False
         return bool(self.flyable[rows, cols].all())
+
+
+def _logit(p: float) -> np.float32:
+    return np.float32(math.log(p / (1.0 - p)))
+
+
+def _observed_window(
+    log_odds: np.ndarray, margin: int, align: int
+) -> tuple[np.ndarray, tuple[int, int]]:
+    """The sub-array of ``log_odds`` holding every observed (non-zero) cell plus ``margin``
+    cells, its start aligned to multiples of ``align``; and that start ``(row, col)``."""
+    observed = log_odds != 0
+    rows = np.flatnonzero(observed.any(axis=1))
+    if len(rows) == 0:
+        return log_odds, (0, 0)
+    cols = np.flatnonzero(observed.any(axis=0))
+    n_rows, n_cols = log_odds.shape
+    r0 = max(int(rows[0]) - margin, 0) // align * align
+    c0 = max(int(cols[0]) - margin, 0) // align * align
+    r1 = min(int(rows[-1]) + margin + 1, n_rows)
+    c1 = min(int(cols[-1]) + margin + 1, n_cols)
+    return log_odds[r0:r1, c0:c1], (r0, c0)
 
 
 def _pad_to(mask: np.ndarray, factor: int) -> np.ndarray:
