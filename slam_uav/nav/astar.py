@@ -19,8 +19,6 @@ import math
 import numpy as np
 
 SQRT2 = math.sqrt(2.0)
-_MOVES = ((-1, -1, SQRT2), (-1, 0, 1.0), (-1, 1, SQRT2), (0, -1, 1.0), (0, 1, 1.0),
-          (1, -1, SQRT2), (1, 0, 1.0), (1, 1, SQRT2))  # fmt: skip
 
 
 def astar(
@@ -37,44 +35,58 @@ def astar(
         return None
     if not traversable[gr, gc]:
         return None
-    free = bytearray(np.ascontiguousarray(traversable, dtype=np.uint8).tobytes())
-    start_i, goal_i = sr * n_cols + sc, gr * n_cols + gc
+    # a one-cell blocked border: neighbours of any interior cell are valid flat indices
+    width = n_cols + 2
+    padded = np.zeros((n_rows + 2, width), dtype=np.uint8)
+    padded[1:-1, 1:-1] = traversable
+    free = bytearray(padded.tobytes())
+    start_i, goal_i = (sr + 1) * width + sc + 1, (gr + 1) * width + gc + 1
     free[start_i] = 1
     g = {start_i: 0.0}
     parent = {start_i: -1}
-    closed = bytearray(n_rows * n_cols)
+    closed = bytearray(len(free))
     hypot = math.hypot
     heap = [(hypot(sr - gr, sc - gc), 0.0, start_i)]
-    moves = [(dr * n_cols + dc, dr, dc, cost) for dr, dc, cost in _MOVES]
+    straight = [(-width, 1.0), (width, 1.0), (-1, 1.0), (1, 1.0)]
+    diagonal = [(-width - 1, -width, -1), (-width + 1, -width, 1),
+                (width - 1, width, -1), (width + 1, width, 1)]  # fmt: skip
+    goal_r, goal_c = gr + 1, gc + 1
+    push, pop = heapq.heappush, heapq.heappop
+    inf = math.inf
     while heap:
-        _, g_here, i = heapq.heappop(heap)
+        _, g_here, i = pop(heap)
         if closed[i]:
             continue
         if i == goal_i:
-            return _unwind(parent, i, n_cols)
+            return _unwind(parent, i, width)
         closed[i] = 1
-        r, c = divmod(i, n_cols)
-        for step, dr, dc, cost in moves:
-            nr, nc = r + dr, c + dc
-            if nr < 0 or nr >= n_rows or nc < 0 or nc >= n_cols:
-                continue
+        for step, cost in straight:
             j = i + step
-            if not free[j] or closed[j]:
-                continue
-            if dr and dc and not (free[i + dr * n_cols] and free[i + dc]):
-                continue
-            g_new = g_here + cost
-            if g_new < g.get(j, math.inf):
-                g[j] = g_new
-                parent[j] = i
-                heapq.heappush(heap, (g_new + hypot(nr - gr, nc - gc), g_new, j))
+            if free[j] and not closed[j]:
+                g_new = g_here + cost
+                if g_new < g.get(j, inf):
+                    g[j] = g_new
+                    parent[j] = i
+                    r, c = divmod(j, width)
+                    push(heap, (g_new + hypot(r - goal_r, c - goal_c), g_new, j))
+        for step, vertical, horizontal in diagonal:
+            j = i + step
+            if free[j] and not closed[j] and free[i + vertical] and free[i + horizontal]:
+                g_new = g_here + SQRT2
+                if g_new < g.get(j, inf):
+                    g[j] = g_new
+                    parent[j] = i
+                    r, c = divmod(j, width)
+                    push(heap, (g_new + hypot(r - goal_r, c - goal_c), g_new, j))
     return None
 
 
-def _unwind(parent: dict[int, int], i: int, n_cols: int) -> list[tuple[int, int]]:
+def _unwind(parent: dict[int, int], i: int, width: int) -> list[tuple[int, int]]:
+    """The path to flat index ``i`` of the padded lattice, as unpadded ``(row, col)``."""
     out = []
     while i != -1:
-        out.append(divmod(i, n_cols))
+        r, c = divmod(i, width)
+        out.append((r - 1, c - 1))
         i = parent[i]
     out.reverse()
     return out
