@@ -15,7 +15,7 @@ def test_bench_nav_small(tmp_path: Path):
         [
             sys.executable, "-m", "slam_uav", "bench", "nav", "--worlds", "small",
             "--navs", "target,wall", "--starts", "0,2", "--jobs", "2", "--out", str(out),
-            "--set", "mission.max_time_s=120",
+            "--set", "mission.max_time_s=30",
         ],
         capture_output=True, text=True, timeout=900,
     )  # fmt: skip
