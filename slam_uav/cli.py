@@ -6,6 +6,7 @@ User mistakes (unknown world/nav/config key, bad value, unwritable output) print
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -73,7 +74,6 @@ def run_cmd(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="no progress display")] = False,
 ) -> None:
     """Fly one headless mission and write results.json, trajectories and run.rrd."""
-    import json
 
     from slam_uav.mission import run_mission
 
@@ -193,10 +193,16 @@ def _stored_sweep(
         highlight=False,
     )
     if report.lost:
-        raise UserError(
-            f"{report.lost} runs lost with their worker; finished runs are stored in "
-            f"{store.root}: run the same command again to resume"
+        console.print(
+            f"{label}: {report.lost} runs lost their worker once (retried alone)", markup=False
         )
+    from slam_uav.io.atomic import atomic_write_text
+
+    manifest = {
+        "kind": specs[0].kind if specs else None,
+        "keys": [r["key"] for r in report.records],
+    }
+    atomic_write_text(out / f"sweep-{manifest['kind']}.json", json.dumps(manifest) + "\n")
     return [r["result"] for r in report.records if r["status"] == "ok"]
 
 
@@ -327,6 +333,17 @@ def report_cmd(
     if not store.records_dir.is_dir():
         raise UserError(f"{folder} holds no result store (expected {store.records_dir})")
     records = [r for r in store.records() if r["status"] == "ok"]
+    manifests = sorted(folder.glob("sweep-*.json"))
+    if manifests:  # the last sweep of each kind, not every record the folder ever held
+        keep: set[str] = set()
+        for path in manifests:
+            try:
+                keep.update(json.loads(path.read_text())["keys"])
+            except (OSError, ValueError, KeyError, TypeError):
+                raise UserError(f"{path} is not a readable sweep manifest") from None
+        records = [r for r in records if r["key"] in keep]
+    else:
+        console.print("report: no sweep manifest, reporting every stored run", markup=False)
     if store.corrupt:
         console.print(
             f"report: {len(store.corrupt)} corrupt records ignored (rerun the sweep to redo them)",
@@ -359,7 +376,6 @@ def replay_plaza_cmd(
     out: Annotated[Path | None, typer.Option(help="output folder [runs/replay-NAME]")] = None,
 ) -> None:
     """Range-only SLAM on a Plaza dataset (PREFIX_DR.txt, PREFIX_TD.txt, PREFIX_.mat)."""
-    import json
 
     from slam_uav.mission import prepare_output_dir
     from slam_uav.replay import run_plaza_replay

@@ -275,8 +275,10 @@ class Mission:
                     moved = estimator.map_from_previous_frame
                     if planner is not None:
                         planner.reframe(moved)
-                    if on_estimate and setpoint is not None:
-                        setpoint = reframe_setpoint(setpoint, moved)
+                    if on_estimate:
+                        controller.reframe(float(moved[2]))
+                        if setpoint is not None:
+                            setpoint = reframe_setpoint(setpoint, moved)
             collisions.update(t, out.contacts, airborne)
             if timers["traj"].due(k):
                 trajectory.append(t, out.truth.position_m, out.truth.quaternion_xyzw)

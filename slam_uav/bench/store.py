@@ -13,11 +13,14 @@ The key (:func:`run_key`) is the SHA-256 of the canonical JSON of the run's spec
 algorithm or variant, start, seed), the fully resolved configuration (every default included,
 so a changed default changes the key), the world's content and the code version (package
 version and git commit). Running the same sweep twice finds every finished run; changing any of
-these reruns exactly the runs it affects.
+these reruns exactly the runs it affects. The code version includes a hash of the package's
+sources, so an uncommitted edit counts too; a worker reports its own code version with its
+result and a record is refused (recorded failed) when it differs from the driver's.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 from collections.abc import Iterator
@@ -62,12 +65,27 @@ class RunSpec:
         )  # fmt: skip
 
 
+@functools.cache
+def source_sha256() -> str:
+    """SHA-256 over the package's Python sources and world files (names and contents): what
+    the git commit does not show for an uncommitted or non-git tree."""
+    import slam_uav
+
+    root = Path(slam_uav.__file__).parent
+    files = sorted(p for p in root.rglob("*") if p.suffix in (".py", ".yaml", ".urdf"))
+    digest = hashlib.sha256()
+    for path in files:
+        digest.update(str(path.relative_to(root)).encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
 def code_version() -> dict[str, Any]:
-    """Package version and git commit of the code that runs."""
+    """Package version, git commit and source hash of the code that runs."""
     from slam_uav import __version__
     from slam_uav.mission import git_commit
 
-    return {"version": __version__, "commit": git_commit()}
+    return {"version": __version__, "commit": git_commit(), "source_sha256": source_sha256()}
 
 
 def run_key(spec: RunSpec, config: dict[str, Any], world: dict[str, Any], code: dict) -> str:

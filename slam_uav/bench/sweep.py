@@ -28,17 +28,20 @@ EXECUTORS = ("local", "ray")
 
 
 def execute(spec: RunSpec) -> dict[str, Any]:
-    """Run one spec in this process (module level: picklable for any executor)."""
+    """Run one spec in this process (module level: picklable for any executor). The result
+    carries this process's code version under ``"code"``."""
     if spec.kind == "nav":
         from slam_uav.bench.nav import NavCase, run_nav_case
 
         case = NavCase(spec.world, spec.algorithm, spec.start, spec.seed)
-        return run_nav_case(case, spec.overrides)
-    if spec.kind == "slam":
+        result = run_nav_case(case, spec.overrides)
+    elif spec.kind == "slam":
         from slam_uav.bench.slam import Case, run_case
 
-        return run_case(Case(spec.world, spec.seed, spec.algorithm), spec.overrides)
-    raise ValueError(f"unknown run kind {spec.kind!r}")
+        result = run_case(Case(spec.world, spec.seed, spec.algorithm), spec.overrides)
+    else:
+        raise ValueError(f"unknown run kind {spec.kind!r}")
+    return {**result, "code": code_version()}
 
 
 def resolved_inputs(spec: RunSpec) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -98,6 +101,8 @@ def run_sweep(
     report.corrupt = len(store.corrupt)
 
     def finished(spec: RunSpec, result: dict[str, Any] | None, error: str | None) -> None:
+        if result is not None and "code" in result and result["code"] != code:
+            result, error = None, f"the worker ran other code: {result['code']} (driver {code})"
         status = "ok" if error is None else "failed"
         store.save(keys[spec], spec, status, result, error)
         report.ran += 1
@@ -120,7 +125,8 @@ def _error_text(exc: BaseException) -> str:
 
 
 def _run_local(fn, specs, jobs, address, finished) -> int:
-    """Process pool (or this process for ``jobs <= 1``); returns the runs lost to dead workers."""
+    """Process pool (or this process for ``jobs <= 1``); returns how many runs lost their
+    worker (each is retried alone once, then recorded failed)."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
@@ -136,7 +142,7 @@ def _run_local(fn, specs, jobs, address, finished) -> int:
             else:
                 finished(spec, result, None)
         return 0
-    lost = 0
+    lost_specs: list[RunSpec] = []
     ctx = multiprocessing.get_context("spawn")
     pool = ProcessPoolExecutor(max_workers=jobs, mp_context=ctx)
     try:
@@ -146,18 +152,32 @@ def _run_local(fn, specs, jobs, address, finished) -> int:
             try:
                 result = fut.result()
             except BrokenProcessPool:
-                lost += 1
+                lost_specs.append(spec)
             except Exception as exc:
                 finished(spec, None, _error_text(exc))
             else:
                 finished(spec, result, None)
     finally:
         pool.shutdown(wait=False, cancel_futures=True)
-    return lost
+    if lost_specs:  # a dead worker takes the pool's other runs with it: retry each alone
+        for spec in lost_specs:
+            solo = ProcessPoolExecutor(max_workers=1, mp_context=ctx)
+            try:
+                result = solo.submit(fn, spec).result()
+            except BrokenProcessPool:
+                finished(spec, None, "its worker process died, twice")
+            except Exception as exc:
+                finished(spec, None, _error_text(exc))
+            else:
+                finished(spec, result, None)
+            finally:
+                solo.shutdown(wait=False, cancel_futures=True)
+    return len(lost_specs)
 
 
 def _run_ray(fn, specs, jobs, address, finished) -> int:
-    """Ray tasks, one CPU each; returns the runs lost to dead workers or nodes."""
+    """Ray tasks, one CPU each (retried once if a worker or node dies, then recorded
+    failed); returns how many runs were lost that way."""
     try:
         import ray
         from ray.exceptions import RayTaskError
@@ -171,7 +191,7 @@ def _run_ray(fn, specs, jobs, address, finished) -> int:
                 ray.init(address=address, log_to_driver=False)
             except (ConnectionError, RuntimeError, ValueError) as exc:
                 raise UserError(f"cannot reach the Ray cluster at {address}: {exc}") from None
-    remote = ray.remote(num_cpus=1, max_retries=0)(fn)
+    remote = ray.remote(num_cpus=1, max_retries=1)(fn)  # a dead worker or node: once more
     pending = {remote.remote(spec): spec for spec in specs}
     lost = 0
     while pending:
@@ -182,8 +202,9 @@ def _run_ray(fn, specs, jobs, address, finished) -> int:
             result = ray.get(ref)
         except RayTaskError as exc:  # the run itself raised
             finished(spec, None, _error_text(exc.cause if exc.cause is not None else exc))
-        except ray.exceptions.RayError:  # the worker or its node died
+        except ray.exceptions.RayError as exc:  # the worker or its node died, twice
             lost += 1
+            finished(spec, None, f"its Ray worker died: {type(exc).__name__}")
         else:
             finished(spec, result, None)
     return lost

@@ -76,6 +76,27 @@ class PlanningGrid:
         n_rows, n_cols = self.shape
         return (rows >= 0) & (rows < n_rows) & (cols >= 0) & (cols < n_cols)
 
+    def nearest_flyable(self, xy: np.ndarray, radius_m: float) -> tuple[int, int] | None:
+        """The flyable cell ``(row, col)`` nearest to world point ``xy`` within ``radius_m``
+        (the point's own cell when that is flyable), or None."""
+        r, c = (int(v[0]) for v in self.cell_of(np.asarray(xy, dtype=float)[None, :2]))
+        n_rows, n_cols = self.shape
+        if 0 <= r < n_rows and 0 <= c < n_cols and self.flyable[r, c]:
+            return r, c
+        reach = max(1, math.ceil(radius_m / self.resolution_m))
+        r0, r1 = max(r - reach, 0), min(r + reach + 1, n_rows)
+        c0, c1 = max(c - reach, 0), min(c + reach + 1, n_cols)
+        if r0 >= r1 or c0 >= c1:
+            return None
+        rows, cols = np.nonzero(self.flyable[r0:r1, c0:c1])
+        if len(rows) == 0:
+            return None
+        d2 = (rows + r0 - r) ** 2 + (cols + c0 - c) ** 2
+        k = int(np.argmin(d2))
+        if d2[k] > reach * reach:
+            return None
+        return int(rows[k] + r0), int(cols[k] + c0)
+
     def reachable_from(self, here_xy: np.ndarray, targets_xy: np.ndarray) -> np.ndarray:
         """Which ``targets_xy`` (N, 2) lie in the 4-connected flyable region of ``here_xy``
         (or, if the vehicle stands in a blocked cell, of the nearest flyable cell within
@@ -84,16 +105,10 @@ class PlanningGrid:
         if self._labels is None:
             self._labels, _ = ndimage.label(self.flyable)
         labels = self._labels
-        r, c = (int(v[0]) for v in self.cell_of(np.asarray(here_xy, dtype=float)[None, :2]))
-        reach = max(1, math.ceil(self.required_clearance_m / self.resolution_m)) + 1
-        n_rows, n_cols = self.shape
-        window = labels[max(r - reach, 0) : r + reach + 1, max(c - reach, 0) : c + reach + 1]
-        if 0 <= r < n_rows and 0 <= c < n_cols and labels[r, c]:
-            own = {int(labels[r, c])}
-        else:
-            own = {int(v) for v in np.unique(window) if v}
-        if not own:
+        start = self.nearest_flyable(here_xy, self.required_clearance_m + self.resolution_m)
+        if start is None:
             return np.zeros(len(targets_xy), dtype=bool)
+        own = {int(labels[start])}
         tr, tc = self.cell_of(targets_xy)
         inside = self.inside(tr, tc)
         out = np.zeros(len(targets_xy), dtype=bool)

@@ -1,8 +1,9 @@
 """The safety layer every planner's command passes through.
 
 A velocity command (map frame) is checked against the obstacles near the vehicle: the LIDAR
-returns of the latest scan and, for the scanner's 90-degree blind zone behind the vehicle, the
-occupied cells of the estimated map within ``map_radius_m``. For each obstacle point at
+returns of the latest scan and the occupied cells of the estimated map within
+``map_radius_m`` in every direction (they matter in the scanner's 90-degree blind zone behind
+the vehicle; elsewhere they duplicate the scan). For each obstacle point at
 distance ``d`` in direction ``u`` (from the body centre) the speed toward it, ``v . u``, may be
 at most ``v_ref * clip((d - clearance) / slow_zone, -push, 1)``: full speed far away, zero at
 the clearance, a gentle push away inside it. The most violated constraint is removed by

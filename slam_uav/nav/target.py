@@ -110,12 +110,15 @@ class TargetPlanner:
         # wait until the map joins them up, instead of costing a failing search each
         cands = cands[pg.reachable_from(here, cands)]
         if len(cands) == 0:
-            self._unreachable_since = self._unreachable_since or inp.t
+            if self._unreachable_since is None:
+                self._unreachable_since = inp.t
             if inp.t - self._unreachable_since > self.cfg.stall_timeout_s:
                 self.done, self.done_reason = True, "unreachable"
             return
         self._unreachable_since = None
         order = np.argsort(np.hypot(*(cands - here).T), kind="stable")
+        if pg.nearest_flyable(here, pg.required_clearance_m) is None:
+            return  # too near an obstacle to plan from: the safety layer pushes it clear first
         for k in order[:MAX_SELECT_TRIES]:
             target = cands[k]
             path = self._plan(pg, here, target)
@@ -141,11 +144,12 @@ class TargetPlanner:
         exempt = pg.required_clearance_m
         if pg.is_flyable(here, target, exempt_start_m=exempt):
             return target[None, :].copy()
-        rows, cols = pg.cell_of(np.vstack([here, target]))
-        if not pg.inside(rows, cols).all():
+        start = pg.nearest_flyable(here, exempt)
+        rows, cols = pg.cell_of(target[None, :])
+        if start is None or not pg.inside(rows, cols).all():
             return None
         self.replans += 1
-        cells = astar(pg.flyable, (rows[0], cols[0]), (rows[1], cols[1]))
+        cells = astar(pg.flyable, start, (int(rows[0]), int(cols[0])))
         if cells is None:
             return None
         pts = pg.centre_of(*np.array(cells).T)
@@ -187,11 +191,11 @@ class TargetPlanner:
         )
         if not clear:
             path = self._plan(pg, here, self.goal)
-            if path is None:
-                self.blacklist.append(self.goal)
-                self.goal = None
-            else:
+            if path is not None:
                 self.path = path
+            elif pg.nearest_flyable(here, pg.required_clearance_m) is not None:
+                self.blacklist.append(self.goal)  # a search from a free start failed
+                self.goal = None
 
     # ------------------------------------------------------------------ flight
 
@@ -203,7 +207,7 @@ class TargetPlanner:
             self.path = self.path[1:]
         carrot = _carrot(here, self.path, cfg.lookahead_m)
         d = carrot - here
-        dist_goal = float(np.hypot(*(self.path[-1] - here))) + float(
+        dist_goal = float(np.hypot(*(self.path[0] - here))) + float(
             np.hypot(*np.diff(self.path, axis=0).T).sum() if len(self.path) > 1 else 0.0
         )
         heading = math.atan2(d[1], d[0]) if np.hypot(*d) > 0.05 else inp.pose.yaw

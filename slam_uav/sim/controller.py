@@ -68,6 +68,15 @@ class FlightController:
         self.saturated = False
         self.yaw_limited = False
 
+    def reframe(self, dyaw_rad: float) -> None:
+        """The navigation frame turned by ``dyaw_rad`` (the estimator aligned its map frame
+        with the world): turn the remembered heading and horizontal integral with it."""
+        if self._yaw_ref is not None:
+            self._yaw_ref = _wrap(self._yaw_ref + dyaw_rad)
+        c, s = math.cos(dyaw_rad), math.sin(dyaw_rad)
+        ix, iy, iz = self._vel_integral
+        self._vel_integral = [c * ix - s * iy, s * ix + c * iy, iz]
+
     def velocity_setpoint(
         self, sp: Setpoint, state: FlightState
     ) -> tuple[tuple[float, float, float], float]:

@@ -445,6 +445,12 @@ class Estimator:
         for i, pose in zip(indices, poses, strict=True):
             self.log.online_t.append(self._kf_t[i])
             self.log.online_pose.append(pose)
+        # what the map frame actually moved by: the first update also moves the poses away
+        # from the alignment's guess
+        if self._last_odom is not None:
+            self.map_from_previous_frame = se2.compose(
+                self.current_pose(), se2.inverse(self._last_odom)
+            )
         self._maybe_rebuild(indices[-1], force_check=True)
 
     def _try_loop_closure(self, index: int) -> None:

@@ -100,3 +100,24 @@ def test_failed_runs_are_kept_and_retried_on_request(tmp_path):
     retried = run_sweep(SPECS, ResultStore(tmp_path), 1, fn=fake_run, retry_failed=True)
     assert (retried.ran, retried.failed) == (1, 0)
     assert all(r["status"] == "ok" for r in retried.records)
+
+
+def test_result_from_other_code_is_refused(tmp_path):
+    def stale(spec):
+        return {
+            **fake_run(spec),
+            "code": {"version": "0.0.0", "commit": "old", "source_sha256": "x"},
+        }
+
+    rep = run_sweep(SPECS[:1], ResultStore(tmp_path), 1, fn=stale)
+    assert rep.failed == 1 and "other code" in rep.records[0]["error"]
+
+
+def test_source_hash_is_part_of_the_key():
+    code = code_version()
+    assert len(code["source_sha256"]) == 64
+    spec = SPECS[0]
+    cfg, world = resolved_inputs(spec)
+    assert run_key(spec, cfg, world, code) != run_key(
+        spec, cfg, world, {**code, "source_sha256": "0" * 64}
+    )

@@ -74,3 +74,26 @@ def test_small_frontier_specks_are_ignored():
     assert not frontier_mask(pg, 1, min_unknown_cells=5).any()
     half = room_grid(known_x_max=6.0)  # a real frontier survives both thresholds
     assert frontier_mask(PlanningGrid(half, 0.1, 0.45), 6, min_unknown_cells=10).any()
+
+
+def test_planning_starts_from_the_nearest_flyable_cell_near_a_wall():
+    """Standing 0.25 m from a wall (inside the inflation) still plans, and blacklists nothing."""
+    from slam_uav.config import TargetConfig
+    from slam_uav.nav.base import NavInput
+    from slam_uav.nav.target import TargetPlanner
+    from slam_uav.types import Pose2
+
+    g = room_grid(known_x_max=6.0)
+    store = g._log_odds
+    xy = g.cell_to_world(*np.indices(g.shape).reshape(2, -1))
+    inner = (np.abs(xy[:, 0] - 3.0) < 0.08) & (xy[:, 1] > 1.5) & (xy[:, 1] < 6.0)
+    store.reshape(-1)[inner] = 3.5  # an inner wall x = 3 from y = 1.5 up: the way round is south
+    pg = PlanningGrid(g, 0.1, 0.45)
+    here = np.array([2.75, 3.0])  # 0.25 m west of the inner wall
+    assert pg.nearest_flyable(here, 0.0) is None
+    assert pg.nearest_flyable(here, 0.45) is not None
+    planner = TargetPlanner(TargetConfig(), 1.0)
+    inp = NavInput(0.0, Pose2(2.75, 3.0, 0.0), np.eye(3), 1.0, None, g)
+    planner.step(inp)
+    assert planner.goal is not None and not planner.blacklist
+    assert len(planner.path) >= 1
