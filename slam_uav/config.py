@@ -369,7 +369,7 @@ class TargetConfig(Section):
         0.1, gt=0.01, le=1.0, description="A* / frontier lattice (a multiple of the grid's)"
     )
     clearance_m: float = Field(
-        0.45, gt=0.0, le=5.0, description="drone radius (0.32 m) + margin, from occupied cells"
+        0.4, gt=0.0, le=5.0, description="drone radius (0.32 m) + margin, from occupied cells"
     )
     min_frontier_cells: int = Field(
         6, ge=1, le=10000, description="frontier clusters (lattice cells) smaller are noise"

@@ -24,8 +24,9 @@ not reached within ``stall_timeout_s`` is given up the same way.
 
 The algorithm keeps no memory of where it has been: it can revisit places and circle, which
 is its documented weakness in the paper, and is kept. It ends itself (``done``,
-``"no_openings"``) only when a station shows no opening; otherwise the mission's coverage or
-time limit ends the run.
+``"no_openings"``) only when a station shows no opening, also after turning round once to
+look into the scanner's 90-degree blind zone; otherwise the mission's coverage or time limit
+ends the run.
 """
 
 from __future__ import annotations
@@ -35,7 +36,14 @@ import math
 import numpy as np
 
 from slam_uav.config import ExploreConfig
-from slam_uav.nav.base import NavInput, NavVisuals, ScanView, heading_command, transform_xy
+from slam_uav.nav.base import (
+    NavInput,
+    NavVisuals,
+    ScanView,
+    heading_command,
+    transform_xy,
+    wrap_angle,
+)
 from slam_uav.types import VelocityCommand
 
 SETTLE_S = 1.0
@@ -95,6 +103,8 @@ class ExplorePlanner:
         self.given_up = 0
         self._station_since: float | None = None
         self._target_t = 0.0
+        self._looked_back = False
+        self._turn_to: float | None = None
 
     def step(self, inp: NavInput) -> VelocityCommand:
         cfg = self.cfg
@@ -111,6 +121,12 @@ class ExplorePlanner:
                 self.target, self._station_since = None, inp.t
             else:
                 return self._fly(inp, here, dist)
+        if self._turn_to is not None:  # turning round at a station
+            if abs(wrap_angle(self._turn_to - inp.pose.yaw)) < math.radians(5.0):
+                self._turn_to, self._station_since = None, inp.t
+            else:
+                rate = heading_command(inp.pose, self._turn_to, cfg.yaw_gain, cfg.max_yaw_rate_rps)
+                return VelocityCommand(0.0, 0.0, self.altitude_m, rate, "world")
         if self._station_since is None:
             self._station_since = inp.t
         if inp.t - self._station_since < SETTLE_S:
@@ -122,8 +138,13 @@ class ExplorePlanner:
             math.radians(cfg.target_offset_deg),
         )
         if opening is None:
+            if not self._looked_back:  # the scanner's blind zone may hide one: look behind
+                self._looked_back = True
+                self._turn_to = inp.pose.yaw + math.pi
+                return self._hover()
             self.done, self.done_reason = True, "no_openings"
             return self._hover()
+        self._looked_back = False
         r_corner, theta_c, theta_t = opening
         psi = inp.pose.yaw
         self.corner = here + r_corner * np.array([math.cos(psi + theta_c), math.sin(psi + theta_c)])
@@ -155,6 +176,8 @@ class ExplorePlanner:
 
     def reframe(self, old_in_new: np.ndarray) -> None:
         t = np.asarray(old_in_new, dtype=float)
+        if self._turn_to is not None:
+            self._turn_to += float(t[2])
         if self.target is not None:
             self.target = transform_xy(t, self.target)[0]
         if self.corner is not None:
