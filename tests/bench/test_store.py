@@ -121,3 +121,23 @@ def test_source_hash_is_part_of_the_key():
     assert run_key(spec, cfg, world, code) != run_key(
         spec, cfg, world, {**code, "source_sha256": "0" * 64}
     )
+
+
+def die_on_start_1(spec: RunSpec) -> dict:
+    """A run whose worker process dies (as on a segfault or the OOM killer)."""
+    import os
+
+    if spec.start == 1:
+        os._exit(3)
+    return fake_run(spec)
+
+
+def test_killed_worker_loses_no_finished_run(tmp_path):
+    rep = run_sweep(SPECS, ResultStore(tmp_path), 2, fn=die_on_start_1)
+    assert rep.lost >= 1
+    status = {r["spec"]["start"]: r["status"] for r in rep.records}
+    assert status == {0: "ok", 1: "failed", 2: "ok", 3: "ok"}
+    died = next(r for r in rep.records if r["spec"]["start"] == 1)
+    assert "died" in died["error"]
+    again = run_sweep(SPECS, ResultStore(tmp_path), 2, fn=fake_run, retry_failed=True)
+    assert (again.ran, again.reused) == (1, 3)
