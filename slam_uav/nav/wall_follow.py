@@ -44,6 +44,12 @@ from slam_uav.nav.base import (
 )
 from slam_uav.types import VelocityCommand
 
+DOOR_MIN_M, DOOR_MAX_M = 0.9, 2.5
+"""Widths (m) of a gap in the side wall treated as a door to go through."""
+DOOR_LINE_TOL_M = 0.3
+DOOR_APPROACH_M = 0.7
+DOOR_EXIT_M = 0.8
+DOOR_SPEED_MPS = 0.3
 SWEPT_HALF_WIDTH_M = 0.45
 """Half-width of the corridor ahead checked for a wall: the airframe (0.32 m) and a margin."""
 TURN_DONE_RAD = math.radians(4.0)
@@ -83,6 +89,39 @@ def side_wall(scan: ScanView, side: float, max_range_m: float) -> tuple[float, f
     return angle, distance
 
 
+def find_door(
+    scan: ScanView, side: float, max_range_m: float
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """A doorway on ``side`` (+1 left, -1 right) next to the vehicle, body frame: its middle
+    (m) and the unit normal pointing through it, or None.
+
+    The wall's returns within ``max_range_m`` at bearings 30-150 degrees to that side split at
+    the perpendicular into the wall behind (its last point: the near jamb) and the wall ahead
+    (its first point: the far jamb); a gap of ``DOOR_MIN_M``-``DOOR_MAX_M`` between them, on the
+    same line within ``DOOR_LINE_TOL_M``, is a door.
+    """
+    p = scan.points_xy
+    if len(p) == 0:
+        return None
+    lateral = side * p[:, 1]
+    near = (np.hypot(p[:, 0], p[:, 1]) < max_range_m) & (lateral > 0.2)
+    behind = near & (p[:, 0] <= 0.0)
+    ahead = near & (p[:, 0] > 0.0)
+    if not behind.any() or not ahead.any():
+        return None
+    a = p[behind][np.argmax(p[behind, 0])]  # near jamb: the wall behind's last point
+    b = p[ahead][np.argmin(p[ahead, 0])]  # far jamb: the wall ahead's first point
+    width = float(np.hypot(*(b - a)))
+    if not DOOR_MIN_M <= width <= DOOR_MAX_M or abs(side * (a[1] - b[1])) > DOOR_LINE_TOL_M:
+        return None
+    centre = 0.5 * (a + b)
+    direction = (b - a) / width
+    normal = np.array([-direction[1], direction[0]])
+    if normal @ centre < 0:
+        normal = -normal
+    return centre, normal
+
+
 def front_distance(scan: ScanView, half_width_m: float = SWEPT_HALF_WIDTH_M) -> float:
     """Nearest return ahead within the vehicle's swept width, along the heading, m."""
     p = scan.points_xy
@@ -106,6 +145,8 @@ class WallFollower:
         self._yaw_goal = 0.0
         self._after_turn = "follow"
         self._advance_from: np.ndarray | None = None
+        self._door: tuple[np.ndarray, np.ndarray] | None = None
+        self._door_stage = 0
         self._first_contact: np.ndarray | None = None
         self._path_m = 0.0
         self._last_xy: np.ndarray | None = None
@@ -128,6 +169,8 @@ class WallFollower:
                 self.mode = self._after_turn
             rate = heading_command(inp.pose, self._yaw_goal, cfg.yaw_gain, cfg.max_yaw_rate_rps)
             return self._command(0.0, 0.0, rate, inp)
+        if self.mode == "door":  # the jambs are "ahead" in a doorway: the door plan rules
+            return self._through_door(inp, here)
         if ahead < cfg.front_distance_m:  # a wall ahead: turn away from the wall side
             return self._start_turn(inp, -self.side, "follow")
         wall = side_wall(scan, self.side, cfg.lost_distance_m)
@@ -156,6 +199,16 @@ class WallFollower:
             self._first_contact = here.copy()
             self._path_m = 0.0
         if wall is None or perpendicular > cfg.lost_distance_m:
+            door = find_door(scan, self.side, cfg.lost_distance_m)
+            if door is not None:  # an opening with a far side: go through its middle
+                c, s_ = math.cos(inp.pose.yaw), math.sin(inp.pose.yaw)
+                rot = np.array([[c, -s_], [s_, c]])
+                centre, normal = door
+                self._door = (here + rot @ centre, rot @ normal)
+                self._door_stage = 0
+                self.stops += 1
+                self.mode = "door"
+                return self._command(0.0, 0.0, 0.0, inp)
             self.mode, self._advance_from = "advance", here.copy()
             return self._command(min(forward, ADVANCE_SPEED_MPS), 0.0, 0.0, inp)
         angle, distance = wall
@@ -164,6 +217,29 @@ class WallFollower:
         rate = max(-cfg.max_yaw_rate_rps, min(cfg.max_yaw_rate_rps, rate))
         lateral = float(np.clip(self.side * cfg.lateral_gain * err, -0.3, 0.3))
         return self._command(forward, lateral, rate, inp)
+
+    def _through_door(self, inp: NavInput, here: np.ndarray) -> VelocityCommand:
+        """Door plan: to a point ``DOOR_APPROACH_M`` before the door's middle, face through
+        it, then to ``DOOR_EXIT_M`` beyond it; then follow again."""
+        assert self._door is not None
+        centre, normal = self._door
+        goals = (centre - DOOR_APPROACH_M * normal, centre + DOOR_EXIT_M * normal)
+        goal = goals[min(self._door_stage, 1)]
+        face = math.atan2(normal[1], normal[0])
+        d = goal - here
+        dist = float(np.hypot(*d))
+        aligned = abs(wrap_angle(face - inp.pose.yaw)) < math.radians(8.0)
+        if dist < 0.1 and (self._door_stage == 1 or aligned):
+            self._door_stage += 1
+            if self._door_stage >= 2:
+                self.mode, self._door = "reacquire", None
+            return VelocityCommand(0.0, 0.0, self.altitude_m, 0.0, "world")
+        rate = heading_command(inp.pose, face, self.cfg.yaw_gain, self.cfg.max_yaw_rate_rps)
+        speed = min(DOOR_SPEED_MPS, 1.0 * dist)
+        if self._door_stage == 1 and not aligned:
+            speed = 0.0
+        v = d / max(dist, 1e-6) * speed
+        return VelocityCommand(float(v[0]), float(v[1]), self.altitude_m, rate, "world")
 
     def _start_turn(self, inp: NavInput, direction: float, then: str) -> VelocityCommand:
         self.stops += 1
@@ -194,6 +270,12 @@ class WallFollower:
 
     def reframe(self, old_in_new: np.ndarray) -> None:
         t = np.asarray(old_in_new, dtype=float)
+        if self._door is not None:
+            c, s = math.cos(t[2]), math.sin(t[2])
+            self._door = (
+                transform_xy(t, self._door[0])[0],
+                np.array([[c, -s], [s, c]]) @ self._door[1],
+            )
         self._yaw_goal = wrap_angle(self._yaw_goal + float(t[2]))
         for name in ("_advance_from", "_first_contact", "_last_xy"):
             p = getattr(self, name)
