@@ -62,7 +62,9 @@ def test_planner_input_is_the_estimate_not_the_truth(monkeypatch):
         return inp
 
     monkeypatch.setattr(mission_mod, "nav_input", spy)
-    out = run("target", 0, "mission.max_time_s=40", "mission.coverage_complete=1.0")
+    # map1: long enough that the estimator aligns with the world before the map is explored
+    cfg = load_config(None, ["seed=0", "mission.max_time_s=40", "mission.coverage_complete=1.0"])
+    out = Mission(load_world_spec("map1"), "target", 0, cfg).run()
     truth = out.trajectory_gt
     t = np.array([s[0] for s in seen])
     pose = np.array([s[1] for s in seen])

@@ -106,6 +106,8 @@ def test_same_seed_same_run_other_seed_other_run(tmp_path: Path):
         """Everything but wall-clock timings."""
         out = {k: v for k, v in r.items() if k not in {"wall_time_s", "real_time_factor"}}
         out["slam"] = {k: v for k, v in r["slam"].items() if "_ms_" not in k}
+        if r.get("nav_stats"):
+            out["nav_stats"] = {k: v for k, v in r["nav_stats"].items() if "_ms_" not in k}
         return out
 
     assert stable(a) == stable(b)
