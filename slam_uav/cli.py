@@ -143,6 +143,14 @@ def _int_list(text: str, what: str) -> list[int]:
 
 
 EXECUTOR_HELP = "where runs execute: local (process pool) or ray (a Ray cluster)"
+# options shared by the bench commands
+JobsOption = Annotated[int, typer.Option(help="worker processes / Ray CPUs [cores]")]
+SetEveryRunOption = Annotated[
+    list[str] | None, typer.Option("--set", help="config override for every run: key=value")
+]
+ExecutorOption = Annotated[str, typer.Option(help=EXECUTOR_HELP)]
+AddressOption = Annotated[str | None, typer.Option(help="Ray cluster address (HOST:PORT or auto)")]
+RetryFailedOption = Annotated[bool, typer.Option("--retry-failed", help="rerun failed runs")]
 
 
 def _stored_sweep(
@@ -210,16 +218,12 @@ def _stored_sweep(
 def bench_slam_cmd(
     worlds: Annotated[str, typer.Option(help="comma-separated world names")] = "map1,map2",
     seeds: Annotated[str, typer.Option(help="comma-separated seeds")] = "0,1,2",
-    jobs: Annotated[int, typer.Option(help="worker processes / Ray CPUs [cores]")] = 0,
+    jobs: JobsOption = 0,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("runs/bench-slam"),
-    set_: Annotated[
-        list[str] | None, typer.Option("--set", help="config override for every run: key=value")
-    ] = None,
-    executor: Annotated[str, typer.Option(help=EXECUTOR_HELP)] = "local",
-    address: Annotated[
-        str | None, typer.Option(help="Ray cluster address (HOST:PORT or auto)")
-    ] = None,
-    retry_failed: Annotated[bool, typer.Option("--retry-failed", help="rerun failed runs")] = False,
+    set_: SetEveryRunOption = None,
+    executor: ExecutorOption = "local",
+    address: AddressOption = None,
+    retry_failed: RetryFailedOption = False,
 ) -> None:
     """SLAM accuracy: odometry, trilateration, fused, fused + loop closures, heavy faults."""
     from slam_uav.bench.report import slam_report
@@ -275,16 +279,12 @@ def bench_nav_cmd(
     ] = "target,wall,explore",
     starts: Annotated[str, typer.Option(help="start indices, e.g. 0-9 or 0,2,4")] = "0-9",
     seeds: Annotated[str, typer.Option(help="comma-separated seeds")] = "0",
-    jobs: Annotated[int, typer.Option(help="worker processes / Ray CPUs [cores]")] = 0,
+    jobs: JobsOption = 0,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("runs/bench-nav"),
-    set_: Annotated[
-        list[str] | None, typer.Option("--set", help="config override for every run: key=value")
-    ] = None,
-    executor: Annotated[str, typer.Option(help=EXECUTOR_HELP)] = "local",
-    address: Annotated[
-        str | None, typer.Option(help="Ray cluster address (HOST:PORT or auto)")
-    ] = None,
-    retry_failed: Annotated[bool, typer.Option("--retry-failed", help="rerun failed runs")] = False,
+    set_: SetEveryRunOption = None,
+    executor: ExecutorOption = "local",
+    address: AddressOption = None,
+    retry_failed: RetryFailedOption = False,
 ) -> None:
     """Navigation: worlds x algorithms x start positions x seeds, as in the paper's Tables 1-2."""
     from slam_uav.bench.report import nav_report

@@ -124,6 +124,22 @@ def _error_text(exc: BaseException) -> str:
     return "".join(traceback.format_exception_only(type(exc), exc)).strip()
 
 
+def _settle(spec: RunSpec, get: Callable[[], dict[str, Any]], finished) -> None:
+    """Record what ``get()`` returns for ``spec``, or the error it raises (a run that raises is
+    a failed run). A dead worker pool (``BrokenProcessPool``) is not the run's fault: it
+    propagates to the caller, which decides."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    try:
+        result = get()
+    except BrokenProcessPool:
+        raise
+    except Exception as exc:
+        finished(spec, None, _error_text(exc))
+    else:
+        finished(spec, result, None)
+
+
 def _run_local(fn, specs, jobs, address, finished) -> int:
     """Process pool (or this process for ``jobs <= 1``); returns how many runs lost their
     worker (each is retried alone once, then recorded failed)."""
@@ -135,12 +151,7 @@ def _run_local(fn, specs, jobs, address, finished) -> int:
         raise UserError("--address is for the ray executor")
     if jobs <= 1:
         for spec in specs:
-            try:
-                result = fn(spec)
-            except Exception as exc:  # a run that raises is a failed run, recorded as such
-                finished(spec, None, _error_text(exc))
-            else:
-                finished(spec, result, None)
+            _settle(spec, lambda spec=spec: fn(spec), finished)
         return 0
     lost_specs: list[RunSpec] = []
     ctx = multiprocessing.get_context("spawn")
@@ -148,28 +159,19 @@ def _run_local(fn, specs, jobs, address, finished) -> int:
     try:
         futures = {pool.submit(fn, spec): spec for spec in specs}
         for fut in as_completed(futures):
-            spec = futures[fut]
             try:
-                result = fut.result()
+                _settle(futures[fut], fut.result, finished)
             except BrokenProcessPool:
-                lost_specs.append(spec)
-            except Exception as exc:
-                finished(spec, None, _error_text(exc))
-            else:
-                finished(spec, result, None)
+                lost_specs.append(futures[fut])
     finally:
         pool.shutdown(wait=False, cancel_futures=True)
     if lost_specs:  # a dead worker takes the pool's other runs with it: retry each alone
         for spec in lost_specs:
             solo = ProcessPoolExecutor(max_workers=1, mp_context=ctx)
             try:
-                result = solo.submit(fn, spec).result()
+                _settle(spec, solo.submit(fn, spec).result, finished)
             except BrokenProcessPool:
                 finished(spec, None, "its worker process died, twice")
-            except Exception as exc:
-                finished(spec, None, _error_text(exc))
-            else:
-                finished(spec, result, None)
             finally:
                 solo.shutdown(wait=False, cancel_futures=True)
     return len(lost_specs)

@@ -14,7 +14,6 @@ data. From each run:
 
 from __future__ import annotations
 
-import csv
 import io
 import json
 from pathlib import Path
@@ -146,14 +145,9 @@ def table_markdown(rows: list[dict[str, Any]], commit: str | None) -> str:
 
 
 def write_csv(rows: list[dict[str, Any]], path: Path) -> None:
-    from slam_uav.io.atomic import atomic_write_text
+    from slam_uav.io.atomic import atomic_write_csv
 
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=CSV_FIELDS)
-    writer.writeheader()
-    for r in rows:
-        writer.writerow({k: r.get(k) for k in CSV_FIELDS})
-    atomic_write_text(path, buf.getvalue())
+    atomic_write_csv(path, rows, CSV_FIELDS)
 
 
 def write_runs_json(runs: list[dict[str, Any]], path: Path) -> None:

@@ -82,3 +82,17 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
 def atomic_write_text(path: str | os.PathLike[str], text: str, encoding: str = "utf-8") -> None:
     """Write ``text`` to ``path`` atomically (``\\n`` line endings, ``encoding``)."""
     atomic_write_bytes(path, text.encode(encoding))
+
+
+def atomic_write_csv(path: Path, rows: list[dict], fields: list[str]) -> None:
+    """``rows`` as CSV with header ``fields`` (missing keys empty, extra keys dropped),
+    written atomically."""
+    import csv
+    import io
+
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=fields)
+    writer.writeheader()
+    for r in rows:
+        writer.writerow({k: r.get(k) for k in fields})
+    atomic_write_text(path, buf.getvalue())

@@ -12,6 +12,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from slam_uav.io.atomic import atomic_path  # noqa: E402
 
+
+def _save(fig: Any, path: Path) -> None:
+    """Write ``fig`` as a PNG atomically and free it."""
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
+    plt.close(fig)
+
+
 SERIES_STYLE = {
     "odometry": ("KISS-ICP odometry only", "tab:orange"),
     "trilateration": ("UWB trilateration (per epoch)", "tab:gray"),
@@ -52,9 +60,7 @@ def plot_slam_errors(runs: list[dict[str, Any]], path: Path, seed: int | None = 
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
+    _save(fig, path)
 
 
 NAV_STYLE = {
@@ -106,9 +112,7 @@ def plot_nav_trajectories(
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
+    _save(fig, path)
 
 
 def plot_nav_stops(runs: list[dict[str, Any]], world: str, path: Path) -> None:
@@ -145,9 +149,7 @@ def plot_nav_stops(runs: list[dict[str, Any]], world: str, path: Path) -> None:
         ax.legend()
     fig.suptitle(f"{world}: time and distance at each stop (mean ± std over runs)")
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
+    _save(fig, path)
 
 
 def plot_nav_coverage(runs: list[dict[str, Any]], world: str, path: Path) -> None:
@@ -174,6 +176,4 @@ def plot_nav_coverage(runs: list[dict[str, Any]], world: str, path: Path) -> Non
     ax.legend()
     ax.set_title(f"{world}: coverage over time")
     fig.tight_layout()
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
+    _save(fig, path)
