@@ -369,7 +369,12 @@ class TargetConfig(Section):
         0.1, gt=0.01, le=1.0, description="A* / frontier lattice (a multiple of the grid's)"
     )
     clearance_m: float = Field(
-        0.4, gt=0.0, le=5.0, description="drone radius (0.32 m) + margin, from occupied cells"
+        0.36,
+        gt=0.0,
+        le=5.0,
+        description="drone radius (0.32 m) + margin, from occupied cells; the lattice's "
+        "clearance is a lower bound (up to 0.06 m short), so 1.2 m doorways mapped ~0.1 m "
+        "narrow stay open",
     )
     min_frontier_cells: int = Field(
         6, ge=1, le=10000, description="frontier clusters (lattice cells) smaller are noise"

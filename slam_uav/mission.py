@@ -562,6 +562,9 @@ def nav_stats(planner, safety: SafetyLayer) -> dict[str, Any] | None:
             stats[name] = getattr(planner, name)
     if hasattr(planner, "blacklist"):
         stats["blacklisted"] = len(planner.blacklist)
+    if hasattr(planner, "set_aside"):
+        stats["set_aside"] = len(planner.set_aside)
+        stats["approaches"] = len(planner.approaches)
     if getattr(planner, "plan_ms", None):
         ms = np.asarray(planner.plan_ms)
         stats["plan_ms_median"] = round(float(np.median(ms)), 3)

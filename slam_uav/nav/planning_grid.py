@@ -115,6 +115,31 @@ class PlanningGrid:
         out[inside] = np.isin(labels[tr[inside], tc[inside]], list(own))
         return out
 
+    def nearest_reachable(
+        self, here_xy: np.ndarray, point_xy: np.ndarray, radius_m: float
+    ) -> np.ndarray | None:
+        """Centre (world xy, m) of the flyable cell in the vehicle's 4-connected flyable
+        region (see :meth:`reachable_from`) nearest to ``point_xy`` within ``radius_m``, or
+        None."""
+        r, c = (int(v[0]) for v in self.cell_of(np.asarray(point_xy, dtype=float)[None, :2]))
+        reach = max(1, math.ceil(radius_m / self.resolution_m))
+        n_rows, n_cols = self.shape
+        r0, r1 = max(r - reach, 0), min(r + reach + 1, n_rows)
+        c0, c1 = max(c - reach, 0), min(c + reach + 1, n_cols)
+        if r0 >= r1 or c0 >= c1:
+            return None
+        rows, cols = np.nonzero(self.flyable[r0:r1, c0:c1])
+        if len(rows) == 0:
+            return None
+        rows, cols = rows + r0, cols + c0
+        centres = self.centre_of(rows, cols)
+        centres = centres[self.reachable_from(here_xy, centres)]
+        if len(centres) == 0:
+            return None
+        d = np.hypot(*(centres - np.asarray(point_xy, dtype=float)[:2]).T)
+        k = int(np.argmin(d))
+        return centres[k] if d[k] <= radius_m else None
+
     def is_flyable(self, a_xy: np.ndarray, b_xy: np.ndarray, exempt_start_m: float = 0.0) -> bool:
         """isFlyable (the paper's Algorithm 4): the straight segment a -> b (world m) crosses
         only flyable cells, sampled every half cell; samples within ``exempt_start_m`` of

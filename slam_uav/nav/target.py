@@ -23,6 +23,15 @@ Interpretations and additions where the paper is silent, all configurable (``nav
   reaches 30 m, so most destinations are explored before they are reached.
 * No progress toward the destination for ``stall_timeout_s`` blacklists it, so the planner
   never stalls or oscillates between two destinations.
+* A destination that A* could not reach from a free start is set aside, not blacklisted for
+  good: the estimated map narrows and widens doorways as scans come in, so an entry is
+  re-admitted once the lattice puts it in the vehicle's flyable region again (at most
+  ``MAX_READMISSIONS`` times per entry).
+* Candidates outside the vehicle's flyable region (a doorway the lattice still shows closed,
+  a room seen only through the narrow apex of the scan's view cone): when no candidate is
+  reachable, the vehicle flies to the reachable cell nearest to the nearest candidate, to look
+  at it from close by, once per such spot; only when that gives nothing for
+  ``stall_timeout_s`` does the run end ``"unreachable"``.
 * Flight: a carrot ``lookahead_m`` along the path, speed ``speed_mps`` (slower near the
   goal), heading along the direction of travel so the 270-degree LIDAR looks ahead; a heading
   error above ``turn_in_place_rad`` turns in place first.
@@ -43,8 +52,10 @@ from slam_uav.types import VelocityCommand
 
 MAX_SELECT_TRIES = 8
 """Candidates tried (A* each) in one step before the rest wait for the next step."""
-BLACKLIST_RADIUS_FACTOR = 1.0
-"""A blacklisted destination also excludes candidates within this x visit_radius_m."""
+MAX_READMISSIONS = 3
+"""Times a set-aside (A*-unreachable) destination may be re-admitted before it is dropped."""
+APPROACH_SEARCH_M = 3.0
+"""Radius around an unreachable candidate searched for a reachable spot to look from, m."""
 
 
 class TargetPlanner:
@@ -58,6 +69,11 @@ class TargetPlanner:
         self.done_reason: str | None = None
         self.visited: list[np.ndarray] = []
         self.blacklist: list[np.ndarray] = []
+        self.set_aside: list[np.ndarray] = []  # A* failed; re-admitted when reachable again
+        self._readmitted: list[int] = []  # re-admissions so far, per set_aside entry
+        self._readmit_history: list[tuple[np.ndarray, int]] = []
+        self.approaches: list[np.ndarray] = []  # spots flown to for a closer look
+        self._approaching = False
         self.goal: np.ndarray | None = None
         self.path: np.ndarray = np.zeros((0, 2))  # remaining waypoints, map frame
         self.candidates = np.zeros((0, 2))
@@ -79,9 +95,11 @@ class TargetPlanner:
             self.goal is not None
             and float(np.hypot(*(self.goal - here))) < self.cfg.reach_tolerance_m
         ):
-            self.stops += 1  # DestReached
-            self.visited.append(self.goal)
+            if not self._approaching:
+                self.stops += 1  # DestReached
+                self.visited.append(self.goal)
             self.goal = None
+            self._approaching = False
         if self.goal is not None and inp.t - self._last_check_t >= self.cfg.check_period_s:
             self._check(inp, here)
         if self.goal is None:
@@ -100,16 +118,19 @@ class TargetPlanner:
         t0 = time.perf_counter()
         self._last_check_t = inp.t
         pg = self._planning_grid(inp)
-        cands = self._candidates(pg)
-        self.candidates = cands
-        if len(cands) == 0:
+        self._readmit(pg, here)
+        all_cands = self._candidates(pg)
+        self.candidates = all_cands
+        if len(all_cands) == 0:
             self.done, self.done_reason = True, "explored"
             return
         # A* can only reach the vehicle's own 4-connected flyable region (its diagonal moves
         # need both orthogonal cells, so 8-moves add no reachability): candidates elsewhere
         # wait until the map joins them up, instead of costing a failing search each
-        cands = cands[pg.reachable_from(here, cands)]
+        cands = all_cands[pg.reachable_from(here, all_cands)]
         if len(cands) == 0:
+            if self._approach(inp.t, pg, here, all_cands):
+                return
             if self._unreachable_since is None:
                 self._unreachable_since = inp.t
             if inp.t - self._unreachable_since > self.cfg.stall_timeout_s:
@@ -123,17 +144,70 @@ class TargetPlanner:
             target = cands[k]
             path = self._plan(pg, here, target)
             if path is None:
-                self.blacklist.append(target)
+                self._set_aside(target)
                 continue
             self._set_goal(inp.t, here, target, path)
             break
         self.plan_ms.append((time.perf_counter() - t0) * 1e3)
 
+    def _set_aside(self, target: np.ndarray) -> None:
+        target = np.asarray(target, dtype=float).copy()
+        near = [
+            n
+            for q, n in self._readmit_history
+            if float(np.hypot(*(q - target))) <= self.cfg.visit_radius_m
+        ]
+        n = max(near, default=0)
+        if n >= MAX_READMISSIONS:
+            self.blacklist.append(target)
+        else:
+            self.set_aside.append(target)
+            self._readmitted.append(n)
+
+    def _readmit(self, pg: PlanningGrid, here: np.ndarray) -> None:
+        """Give set-aside destinations that the map now connects to the vehicle another try;
+        one set aside too often is blacklisted for good."""
+        if not self.set_aside:
+            return
+        reachable = pg.reachable_from(here, np.array(self.set_aside))
+        keep, counts = [], []
+        for p, n, ok in zip(self.set_aside, self._readmitted, reachable, strict=True):
+            if ok:
+                self._readmit_history.append((p, n + 1))
+            else:
+                keep.append(p)
+                counts.append(n)
+        self.set_aside, self._readmitted = keep, counts
+
+    def _approach(self, t: float, pg: PlanningGrid, here: np.ndarray, cands: np.ndarray) -> bool:
+        """Fly toward the nearest unreachable candidate for a closer look: to the flyable cell
+        of the vehicle's region nearest to it (within ``APPROACH_SEARCH_M``), unless that spot
+        was flown to already. True when such a flight was started."""
+        if pg.nearest_flyable(here, pg.required_clearance_m) is None:
+            return False
+        for k in np.argsort(np.hypot(*(cands - here).T), kind="stable")[:MAX_SELECT_TRIES]:
+            spot = pg.nearest_reachable(here, cands[k], APPROACH_SEARCH_M)
+            if spot is None:
+                continue
+            tol = self.cfg.reach_tolerance_m
+            if float(np.hypot(*(spot - here))) < 2 * tol or any(
+                float(np.hypot(*(spot - a))) < 2 * tol for a in self.approaches
+            ):
+                continue
+            path = self._plan(pg, here, spot)
+            if path is None:
+                continue
+            self.approaches.append(spot)
+            self._set_goal(t, here, spot, path)
+            self._approaching = True
+            return True
+        return False
+
     def _candidates(self, pg: PlanningGrid) -> np.ndarray:
         return find_open_spaces(
             pg,
             np.array(self.visited).reshape(-1, 2),
-            np.array(self.blacklist).reshape(-1, 2),
+            np.array(self.blacklist + self.set_aside).reshape(-1, 2),
             self.cfg.visit_radius_m,
             self.cfg.min_frontier_cells,
             max(1, round(self.cfg.min_unknown_area_m2 / pg.resolution_m**2)),
@@ -167,7 +241,7 @@ class TargetPlanner:
         self._last_check_t = inp.t
         assert self.goal is not None
         pg = self._planning_grid(inp)
-        if self.cfg.drop_explored_goals:
+        if self.cfg.drop_explored_goals and not self._approaching:
             cands = self._candidates(pg)
             self.candidates = cands
             still_open = len(cands) > 0 and bool(
@@ -181,8 +255,10 @@ class TargetPlanner:
         if dist < self._best_dist - self.cfg.min_progress_m:
             self._best_dist, self._best_t = dist, inp.t
         elif inp.t - self._best_t > self.cfg.stall_timeout_s:
-            self.blacklist.append(self.goal)
+            if not self._approaching:
+                self.blacklist.append(self.goal)
             self.goal = None
+            self._approaching = False
             return
         route = np.vstack([here, self.path])
         clear = all(
@@ -194,8 +270,10 @@ class TargetPlanner:
             if path is not None:
                 self.path = path
             elif pg.nearest_flyable(here, pg.required_clearance_m) is not None:
-                self.blacklist.append(self.goal)  # a search from a free start failed
+                if not self._approaching:
+                    self._set_aside(self.goal)  # a search from a free start failed
                 self.goal = None
+                self._approaching = False
 
     # ------------------------------------------------------------------ flight
 
@@ -232,6 +310,9 @@ class TargetPlanner:
         t = np.asarray(old_in_new, dtype=float)
         self.visited = [transform_xy(t, p)[0] for p in self.visited]
         self.blacklist = [transform_xy(t, p)[0] for p in self.blacklist]
+        self.set_aside = [transform_xy(t, p)[0] for p in self.set_aside]
+        self.approaches = [transform_xy(t, p)[0] for p in self.approaches]
+        self._readmit_history = [(transform_xy(t, p)[0], n) for p, n in self._readmit_history]
         if self.goal is not None:
             self.goal = transform_xy(t, self.goal)[0]
         if len(self.path):

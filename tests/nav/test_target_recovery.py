@@ -1,0 +1,70 @@
+"""The target planner's recovery when the map shows a doorway closed: set-aside destinations
+come back once the map connects them, and unreachable candidates are looked at from close by."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from slam_uav.config import TargetConfig
+from slam_uav.grid import OccupancyGrid
+from slam_uav.nav.base import NavInput
+from slam_uav.nav.planning_grid import PlanningGrid
+from slam_uav.nav.target import MAX_READMISSIONS, TargetPlanner
+from slam_uav.types import Pose2
+
+from .test_planning_grid import room_grid
+
+
+def two_rooms(door_width_m: float) -> OccupancyGrid:
+    """The 10 m x 6 m room split by a wall at x = 5 with a door centred on y = 3; the east
+    room is observed up to x = 6.5 and unknown beyond."""
+    g = room_grid(known_x_max=6.5)
+    xy = g.cell_to_world(*np.indices(g.shape).reshape(2, -1))
+    wall = (np.abs(xy[:, 0] - 5.0) < 0.08) & (xy[:, 1] > 0.0) & (xy[:, 1] < 6.0)
+    wall &= np.abs(xy[:, 1] - 3.0) > 0.5 * door_width_m
+    g._log_odds.reshape(-1)[wall] = 3.5
+    return g
+
+
+def step(planner: TargetPlanner, grid: OccupancyGrid, xy=(2.0, 3.0), t: float = 0.0):
+    return planner.step(NavInput(t, Pose2(xy[0], xy[1], 0.0), np.eye(3), 1.0, None, grid))
+
+
+def test_unreachable_candidates_are_approached_not_flown_into():
+    grid = two_rooms(door_width_m=0.5)  # too narrow for the drone: the east room is cut off
+    pg = PlanningGrid(grid, 0.1, TargetConfig().clearance_m)
+    assert not pg.reachable_from(np.array([2.0, 3.0]), np.array([[6.3, 3.0]]))[0]
+    planner = TargetPlanner(TargetConfig(), 1.0)
+    step(planner, grid)
+    assert planner.goal is not None and len(planner.approaches) == 1
+    assert planner.goal[0] < 5.0 - pg.required_clearance_m + 0.1  # stays on the west side
+    assert abs(planner.goal[1] - 3.0) < 0.5  # in front of the doorway
+    # reaching it is not a stop, and the same spot is not approached twice
+    for _ in range(3):
+        step(planner, grid, xy=tuple(planner.goal) if planner.goal is not None else (2.0, 3.0))
+    assert planner.stops == 0 and len(planner.approaches) == 1 and not planner.done
+
+
+def test_set_aside_destination_is_readmitted_when_the_doorway_opens():
+    planner = TargetPlanner(TargetConfig(), 1.0)
+    east = np.array([6.4, 3.0])
+    planner._set_aside(east)
+    step(planner, two_rooms(door_width_m=0.5))
+    assert len(planner.set_aside) == 1  # still cut off: stays aside
+    planner.goal = None
+    planner._approaching = False
+    step(planner, two_rooms(door_width_m=1.2))
+    assert not planner.set_aside and not planner.blacklist
+    assert planner.goal is not None and planner.goal[0] > 5.0  # east room, through the door
+
+
+def test_a_destination_set_aside_too_often_is_blacklisted():
+    planner = TargetPlanner(TargetConfig(), 1.0)
+    east = np.array([6.4, 3.0])
+    open_door = PlanningGrid(two_rooms(1.2), 0.1, TargetConfig().clearance_m)
+    for _ in range(MAX_READMISSIONS):
+        planner._set_aside(east)
+        planner._readmit(open_door, np.array([2.0, 3.0]))
+        assert not planner.set_aside
+    planner._set_aside(east)
+    assert len(planner.blacklist) == 1 and not planner.set_aside
