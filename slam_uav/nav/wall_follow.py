@@ -17,8 +17,11 @@ velocity and the altitude; else turn 90 degrees". Our reading, for the default
   written for a robot keeping the wall on its left; the right-hand version turns left).
 * **Wall lost** (nothing on the side at the perpendicular bearing, e.g. a door or the
   wall's end): fly on ``corner_advance_m``, turn 90 degrees toward the wall side and fly
-  forward until a side wall appears again: the vehicle goes round outer corners and into
-  doors on its wall side.
+  forward until a side wall appears again: the vehicle goes round outer corners.
+* **Door** (the wall is lost but the scan shows its continuation beyond a 0.9-2.5 m gap): a
+  90-degree turn round the near jamb at ``wall_distance_m`` would meet the far jamb, so the
+  vehicle flies through the gap's middle instead and then turns toward the wall side, which
+  is where the rule's wrap round the wall's end leads.
 * **Seek** (at the start): fly straight ahead until a wall is ahead, then turn as above.
 
 Every 90-degree turn is a stop (the paper counts wall following's stops at corners). The
@@ -220,7 +223,10 @@ class WallFollower:
 
     def _through_door(self, inp: NavInput, here: np.ndarray) -> VelocityCommand:
         """Door plan: to a point ``DOOR_APPROACH_M`` before the door's middle, face through
-        it, then to ``DOOR_EXIT_M`` beyond it; then follow again."""
+        it, then to ``DOOR_EXIT_M`` beyond it, and turn 90 degrees toward the wall side: the
+        right-hand rule wraps round the wall's end, so the wall just passed through is
+        followed on its far face (leaving a room, that is the corridor wall beside its door,
+        not the wall across the corridor)."""
         assert self._door is not None
         centre, normal = self._door
         goals = (centre - DOOR_APPROACH_M * normal, centre + DOOR_EXIT_M * normal)
@@ -231,8 +237,9 @@ class WallFollower:
         aligned = abs(wrap_angle(face - inp.pose.yaw)) < math.radians(8.0)
         if dist < 0.1 and (self._door_stage == 1 or aligned):
             self._door_stage += 1
-            if self._door_stage >= 2:
-                self.mode, self._door = "reacquire", None
+            if self._door_stage >= 2:  # through: wrap round the jamb onto the wall's far face
+                self._door = None
+                return self._start_turn(inp, self.side, "reacquire")
             return VelocityCommand(0.0, 0.0, self.altitude_m, 0.0, "world")
         rate = heading_command(inp.pose, face, self.cfg.yaw_gain, self.cfg.max_yaw_rate_rps)
         speed = min(DOOR_SPEED_MPS, 1.0 * dist)
