@@ -358,6 +358,12 @@ class ExploreConfig(Section):
     stall_timeout_s: float = Field(
         20.0, gt=0.0, le=600.0, description="a target not reached in this time is given up"
     )
+    escape_distance_m: float = Field(
+        3.0, gt=0.0, le=30.0, description="flight toward open space from a station without openings"
+    )
+    max_empty_stations: int = Field(
+        3, ge=1, le=100, description="stations in a row without an opening end the run"
+    )
     yaw_gain: float = Field(1.5, gt=0.0, le=10.0)
     max_yaw_rate_rps: float = Field(0.8, gt=0.0, le=5.0)
 

@@ -23,10 +23,14 @@ distance d pushes with about K / (2 d)). The target is reached within
 not reached within ``stall_timeout_s`` is given up the same way.
 
 The algorithm keeps no memory of where it has been: it can revisit places and circle, which
-is its documented weakness in the paper, and is kept. It ends itself (``done``,
-``"no_openings"``) only when a station shows no opening, also after turning round once to
-look into the scanner's 90-degree blind zone; otherwise the mission's coverage or time limit
-ends the run.
+is its documented weakness in the paper, and is kept. A station that shows no opening, also
+after turning round once to look into the scanner's 90-degree blind zone, is often a doorway
+(the jambs are nearer than ``min_corner_distance_m``) or a closed room seen from inside (its
+corners are concave: no range jumps). The paper does not say what happens there; we fly
+toward the scan's most open bearing (the longest return, ``escape_distance_m`` at most, half
+of that range) and look again. The run ends itself (``done``, ``"no_openings"``) after
+``max_empty_stations`` such stations in a row; otherwise the mission's coverage or time limit
+ends it.
 """
 
 from __future__ import annotations
@@ -105,6 +109,8 @@ class ExplorePlanner:
         self._target_t = 0.0
         self._looked_back = False
         self._turn_to: float | None = None
+        self.empty_stations = 0  # stations in a row without an opening
+        self.escapes = 0
 
     def step(self, inp: NavInput) -> VelocityCommand:
         cfg = self.cfg
@@ -142,13 +148,34 @@ class ExplorePlanner:
                 self._looked_back = True
                 self._turn_to = inp.pose.yaw + math.pi
                 return self._hover()
-            self.done, self.done_reason = True, "no_openings"
-            return self._hover()
+            self._looked_back = False
+            self.empty_stations += 1
+            if self.empty_stations >= cfg.max_empty_stations:
+                self.done, self.done_reason = True, "no_openings"
+                return self._hover()
+            return self._escape(inp, here)
         self._looked_back = False
+        self.empty_stations = 0
         r_corner, theta_c, theta_t = opening
         psi = inp.pose.yaw
         self.corner = here + r_corner * np.array([math.cos(psi + theta_c), math.sin(psi + theta_c)])
         self.target = here + r_corner * np.array([math.cos(psi + theta_t), math.sin(psi + theta_t)])
+        self._target_t = inp.t
+        self._station_since = None
+        return self._hover()
+
+    def _escape(self, inp: NavInput, here: np.ndarray) -> VelocityCommand:
+        """No opening here: a target toward the scan's longest return (a beam without one
+        counts as the maximum range), half that range and at most ``escape_distance_m``."""
+        scan = inp.scan
+        assert scan is not None
+        r = np.where(np.isfinite(scan.ranges_m), scan.ranges_m, MAX_RANGE_M)
+        k = int(np.argmax(r))
+        reach = min(0.5 * float(r[k]), self.cfg.escape_distance_m)
+        bearing = inp.pose.yaw + float(scan.bearings_rad[k])
+        self.escapes += 1
+        self.corner = None
+        self.target = here + reach * np.array([math.cos(bearing), math.sin(bearing)])
         self._target_t = inp.t
         self._station_since = None
         return self._hover()

@@ -73,3 +73,44 @@ def test_avoidance_pushes_away_from_a_near_wall():
         1.5,
     )
     assert np.hypot(*sym) < 0.02  # a corridor's two walls cancel
+
+
+def test_explore_escapes_a_station_without_openings_then_gives_up():
+    """A closed room (no range jumps) longest toward +45 deg: after looking behind, the
+    planner flies half that range (capped) that way; ``max_empty_stations`` such stations in
+    a row end the run."""
+    from slam_uav.config import ExploreConfig
+    from slam_uav.grid import OccupancyGrid
+    from slam_uav.nav.base import NavInput
+    from slam_uav.nav.explore import ExplorePlanner
+    from slam_uav.types import Pose2
+
+    r = 3.0 + 1.0 * np.cos(ANGLES - math.radians(45.0))  # smooth: no opening anywhere
+    view = scan_of(r)
+    assert find_opening(view, 1.5, 1.0, 0.17) is None
+    cfg = ExploreConfig(max_empty_stations=2)
+    planner = ExplorePlanner(cfg, 1.0)
+    grid = OccupancyGrid()
+
+    def at(t: float, x: float, y: float, yaw: float) -> None:
+        planner.step(NavInput(t, Pose2(x, y, yaw), np.eye(3), 1.0, view, grid))
+
+    t = 0.0
+    for _ in range(30):  # settle at the station, then the look behind starts
+        at(t, 0.0, 0.0, 0.0)
+        t += 0.1
+    at(t, 0.0, 0.0, math.pi)  # turned round
+    for _ in range(30):
+        t += 0.1
+        at(t, 0.0, 0.0, math.pi)
+    assert planner.target is not None and planner.escapes == 1 and not planner.done
+    heading = math.atan2(planner.target[1], planner.target[0])
+    assert heading == pytest.approx(math.pi + math.radians(45.0) - 2 * math.pi, abs=0.02)
+    assert float(np.hypot(*planner.target)) == pytest.approx(min(0.5 * 4.0, 3.0), abs=0.01)
+    # reach it: the next empty station (after its own look behind) ends the run
+    x, y = planner.target
+    for yaw in (math.pi, 0.0):
+        for _ in range(30):
+            t += 0.1
+            at(t, x, y, yaw)
+    assert planner.done and planner.done_reason == "no_openings"
