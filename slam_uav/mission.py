@@ -557,7 +557,7 @@ def nav_stats(planner, safety: SafetyLayer) -> dict[str, Any] | None:
             round(safety.min_obstacle_m, 4) if math.isfinite(safety.min_obstacle_m) else None
         ),
     }
-    for name in ("replans", "goals_dropped", "given_up", "escapes"):
+    for name in ("replans", "goals_dropped", "given_up", "escapes", "unstuck"):
         if hasattr(planner, name):
             stats[name] = getattr(planner, name)
     if hasattr(planner, "blacklist"):

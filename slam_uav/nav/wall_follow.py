@@ -24,6 +24,11 @@ velocity and the altitude; else turn 90 degrees". Our reading, for the default
   is where the rule's wrap round the wall's end leads.
 * **Seek** (at the start): fly straight ahead until a wall is ahead, then turn as above.
 
+* **Stuck** (the safety layer holds the vehicle: it moved less than ``STALL_MOVE_M`` in
+  ``STALL_WINDOW_S`` while not turning, e.g. against an obstacle outside the swept width or
+  a doorway too tight to pass): treated as a wall ahead, the vehicle turns away from the wall
+  side.
+
 Every 90-degree turn is a stop (the paper counts wall following's stops at corners). The
 algorithm keeps no map; it ends itself (``done``, reason ``"circuit_closed"``) when it comes
 back within ``circuit_return_m`` of where it first took up a wall, after at least
@@ -59,6 +64,9 @@ TURN_DONE_RAD = math.radians(4.0)
 ADVANCE_SPEED_MPS = 0.25
 """Speed past a wall's end: slow, so that the vehicle stops about where the turn should be
 (from 0.4 m/s it overshot a 1.2 m door's centre by 0.25 m and met the far jamb)."""
+STALL_WINDOW_S = 15.0
+STALL_MOVE_M = 0.3
+"""Moving less than this in STALL_WINDOW_S (not turning) counts as stuck."""
 LOST_CONE_RAD = math.radians(12.0)
 """The side wall counts as lost when no return lies within this of the perpendicular."""
 
@@ -154,6 +162,8 @@ class WallFollower:
         self._path_m = 0.0
         self._last_xy: np.ndarray | None = None
         self._left_start = False
+        self._stall_ref: tuple[float, np.ndarray] | None = None
+        self.unstuck = 0
 
     def step(self, inp: NavInput) -> VelocityCommand:
         cfg = self.cfg
@@ -172,6 +182,10 @@ class WallFollower:
                 self.mode = self._after_turn
             rate = heading_command(inp.pose, self._yaw_goal, cfg.yaw_gain, cfg.max_yaw_rate_rps)
             return self._command(0.0, 0.0, rate, inp)
+        if self._stuck(inp.t, here):
+            self._door = None
+            self.unstuck += 1
+            return self._start_turn(inp, -self.side, "follow")
         if self.mode == "door":  # the jambs are "ahead" in a doorway: the door plan rules
             return self._through_door(inp, here)
         if ahead < cfg.front_distance_m:  # a wall ahead: turn away from the wall side
@@ -248,7 +262,20 @@ class WallFollower:
         v = d / max(dist, 1e-6) * speed
         return VelocityCommand(float(v[0]), float(v[1]), self.altitude_m, rate, "world")
 
+    def _stuck(self, t: float, here: np.ndarray) -> bool:
+        """True once the vehicle has moved less than ``STALL_MOVE_M`` in ``STALL_WINDOW_S``
+        outside turns (the window restarts after every turn and every real move)."""
+        ref = self._stall_ref
+        if ref is None or float(np.hypot(*(here - ref[1]))) > STALL_MOVE_M:
+            self._stall_ref = (t, here.copy())
+            return False
+        if t - ref[0] < STALL_WINDOW_S:
+            return False
+        self._stall_ref = None
+        return True
+
     def _start_turn(self, inp: NavInput, direction: float, then: str) -> VelocityCommand:
+        self._stall_ref = None
         self.stops += 1
         self.mode = "turn"
         self._after_turn = then
@@ -284,6 +311,7 @@ class WallFollower:
                 np.array([[c, -s], [s, c]]) @ self._door[1],
             )
         self._yaw_goal = wrap_angle(self._yaw_goal + float(t[2]))
+        self._stall_ref = None
         for name in ("_advance_from", "_first_contact", "_last_xy"):
             p = getattr(self, name)
             if p is not None:

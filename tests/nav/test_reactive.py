@@ -114,3 +114,28 @@ def test_explore_escapes_a_station_without_openings_then_gives_up():
             t += 0.1
             at(t, x, y, yaw)
     assert planner.done and planner.done_reason == "no_openings"
+
+
+def test_wall_follower_held_in_place_turns_away_from_the_wall():
+    """Following a wall on the right but not moving (the safety layer holds the vehicle):
+    after the stall window it turns 90 degrees left, as for a wall ahead."""
+    from slam_uav.config import WallConfig
+    from slam_uav.grid import OccupancyGrid
+    from slam_uav.nav.base import NavInput
+    from slam_uav.nav.wall_follow import STALL_WINDOW_S, WallFollower
+    from slam_uav.types import Pose2
+
+    view = scan_of(wall_ranges(-math.pi / 2, 1.0))
+    follower = WallFollower(WallConfig(), 1.0)
+    follower.mode = "follow"
+    grid = OccupancyGrid()
+    t = 0.0
+    while t < STALL_WINDOW_S - 0.5:
+        cmd = follower.step(NavInput(t, Pose2(0.0, 0.0, 0.0), np.eye(3), 1.0, view, grid))
+        t += 0.1
+    assert follower.mode == "follow" and cmd.vx_mps > 0.0  # still trying to go forward
+    for _ in range(10):
+        follower.step(NavInput(t, Pose2(0.0, 0.0, 0.0), np.eye(3), 1.0, view, grid))
+        t += 0.1
+    assert follower.mode == "turn" and follower.unstuck == 1
+    assert follower._yaw_goal == pytest.approx(math.pi / 2)
