@@ -24,6 +24,9 @@ from scipy import ndimage
 
 from slam_uav.grid import OccupancyGrid
 
+MAX_VISIBILITY_TESTS = 400
+"""Cells tried (nearest first) by :meth:`PlanningGrid.nearest_reachable` for one that sees."""
+
 
 class PlanningGrid:
     """Coarse masks of one grid snapshot; see the module docstring."""
@@ -116,11 +119,13 @@ class PlanningGrid:
         return out
 
     def nearest_reachable(
-        self, here_xy: np.ndarray, point_xy: np.ndarray, radius_m: float
+        self, here_xy: np.ndarray, point_xy: np.ndarray, radius_m: float, visible: bool = False
     ) -> np.ndarray | None:
         """Centre (world xy, m) of the flyable cell in the vehicle's 4-connected flyable
         region (see :meth:`reachable_from`) nearest to ``point_xy`` within ``radius_m``, or
-        None."""
+        None. With ``visible`` the cell must also see the point: the straight segment between
+        them crosses no occupied cell (the nearest cell through a wall is no place to look
+        from)."""
         r, c = (int(v[0]) for v in self.cell_of(np.asarray(point_xy, dtype=float)[None, :2]))
         reach = max(1, math.ceil(radius_m / self.resolution_m))
         n_rows, n_cols = self.shape
@@ -136,9 +141,25 @@ class PlanningGrid:
         centres = centres[self.reachable_from(here_xy, centres)]
         if len(centres) == 0:
             return None
-        d = np.hypot(*(centres - np.asarray(point_xy, dtype=float)[:2]).T)
-        k = int(np.argmin(d))
-        return centres[k] if d[k] <= radius_m else None
+        point = np.asarray(point_xy, dtype=float)[:2]
+        d = np.hypot(*(centres - point).T)
+        for k in np.argsort(d, kind="stable")[:MAX_VISIBILITY_TESTS]:
+            if d[k] > radius_m:
+                return None
+            if not visible or self.sees(centres[k], point):
+                return centres[k]
+        return None
+
+    def sees(self, a_xy: np.ndarray, b_xy: np.ndarray) -> bool:
+        """True when the straight segment a -> b (world m) crosses no occupied cell (sampled
+        every half cell; cells outside the lattice are unknown, so they do not block)."""
+        a = np.asarray(a_xy, dtype=float)[:2]
+        b = np.asarray(b_xy, dtype=float)[:2]
+        n = max(2, int(math.ceil(float(math.hypot(*(b - a))) / (0.5 * self.resolution_m))) + 1)
+        pts = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+        rows, cols = self.cell_of(pts)
+        inside = self.inside(rows, cols)
+        return not bool(self.occupied[rows[inside], cols[inside]].any())
 
     def is_flyable(self, a_xy: np.ndarray, b_xy: np.ndarray, exempt_start_m: float = 0.0) -> bool:
         """isFlyable (the paper's Algorithm 4): the straight segment a -> b (world m) crosses

@@ -29,9 +29,9 @@ Interpretations and additions where the paper is silent, all configurable (``nav
   ``MAX_READMISSIONS`` times per entry).
 * Candidates outside the vehicle's flyable region (a doorway the lattice still shows closed,
   a room seen only through the narrow apex of the scan's view cone): when no candidate is
-  reachable, the vehicle flies to the reachable cell nearest to the nearest candidate, to look
-  at it from close by, once per such spot; only when that gives nothing for
-  ``stall_timeout_s`` does the run end ``"unreachable"``.
+  reachable, the vehicle flies to the reachable cell nearest to the nearest candidate with a
+  line of sight to it, to look at it from close by, once per such spot; only when that gives
+  nothing for ``stall_timeout_s`` does the run end ``"unreachable"``.
 * Flight: a carrot ``lookahead_m`` along the path, speed ``speed_mps`` (slower near the
   goal), heading along the direction of travel so the 270-degree LIDAR looks ahead; a heading
   error above ``turn_in_place_rad`` turns in place first.
@@ -181,12 +181,12 @@ class TargetPlanner:
 
     def _approach(self, t: float, pg: PlanningGrid, here: np.ndarray, cands: np.ndarray) -> bool:
         """Fly toward the nearest unreachable candidate for a closer look: to the flyable cell
-        of the vehicle's region nearest to it (within ``APPROACH_SEARCH_M``), unless that spot
-        was flown to already. True when such a flight was started."""
+        of the vehicle's region nearest to it that sees it (within ``APPROACH_SEARCH_M``),
+        unless that spot was flown to already. True when such a flight was started."""
         if pg.nearest_flyable(here, pg.required_clearance_m) is None:
             return False
         for k in np.argsort(np.hypot(*(cands - here).T), kind="stable")[:MAX_SELECT_TRIES]:
-            spot = pg.nearest_reachable(here, cands[k], APPROACH_SEARCH_M)
+            spot = pg.nearest_reachable(here, cands[k], APPROACH_SEARCH_M, visible=True)
             if spot is None:
                 continue
             tol = self.cfg.reach_tolerance_m

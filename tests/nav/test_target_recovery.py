@@ -68,3 +68,15 @@ def test_a_destination_set_aside_too_often_is_blacklisted():
         assert not planner.set_aside
     planner._set_aside(east)
     assert len(planner.blacklist) == 1 and not planner.set_aside
+
+
+def test_a_spot_to_look_from_must_see_the_point():
+    """The reachable cell nearest to a point behind a wall is on the wall's other side; the
+    nearest one that sees the point looks through the doorway."""
+    pg = PlanningGrid(two_rooms(door_width_m=0.5), 0.1, TargetConfig().clearance_m)
+    here, behind = np.array([2.0, 3.0]), np.array([5.6, 2.0])  # east of the wall, south of door
+    blind = pg.nearest_reachable(here, behind, 3.0)
+    seeing = pg.nearest_reachable(here, behind, 3.0, visible=True)
+    assert blind is not None and seeing is not None
+    assert abs(blind[1] - 2.0) < 0.2 and not pg.sees(blind, behind)  # straight through the wall
+    assert pg.sees(seeing, behind) and seeing[1] > 2.5  # up toward the doorway
