@@ -51,6 +51,15 @@ MIN_POINTS = 30
 """Fewer 2D points than this in either scan: no registration is attempted."""
 
 
+ROUND_DECIMALS = 9
+"""ICP results are rounded to this many decimals (m, rad, fitness): see :func:`_settled`."""
+
+
+def _settled(values: np.ndarray, decimals: int) -> np.ndarray:
+    """``values`` rounded to ``decimals`` places, with -0.0 made 0.0 (bit-stable)."""
+    return np.round(np.asarray(values, dtype=np.float64), decimals) + 0.0
+
+
 # --------------------------------------------------------------------------- open3d
 
 
@@ -309,10 +318,15 @@ def register_scans(
         return LoopClosureResult(False, init.copy(), 0.0, math.nan, f"too few points ({n})")
     o3d = import_open3d()
     res = _run_icp(o3d, src, tgt, matrix_from_se2(init), cfg.max_correspondence_m)
-    delta, tilt, dz = project_se2(res.transformation)
+    # open3d's threaded reductions make the last bits of the result vary from run to run
+    # (~1e-15, also with OMP_NUM_THREADS=1); rounding them off keeps a seed's run repeatable
+    transform = _settled(np.asarray(res.transformation), ROUND_DECIMALS)
+    delta, tilt, dz = project_se2(transform)
     delta[2] = init[2] + se2.wrap_angle(delta[2] - init[2])  # continuous with the guess
     correction = float(np.hypot(*(delta[:2] - init[:2])))
-    fitness = float(res.fitness)
-    rmse = float(res.inlier_rmse) if fitness > 0.0 else math.nan  # open3d reports 0 then
+    fitness = float(_settled(np.asarray(res.fitness), ROUND_DECIMALS))
+    rmse = (  # open3d reports 0 without inliers
+        float(_settled(np.asarray(res.inlier_rmse), ROUND_DECIMALS)) if fitness > 0.0 else math.nan
+    )
     why = _rejection(fitness, rmse, correction, tilt, dz, cfg)
     return LoopClosureResult(not why, delta, fitness, rmse, why or "ok", correction)

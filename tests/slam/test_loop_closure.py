@@ -197,3 +197,16 @@ def test_se2_projection_reports_tilt_and_z():
 def test_importing_the_module_does_not_import_open3d():
     code = "import sys, slam_uav.slam.loop_closure; assert 'open3d' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_registration_is_bit_for_bit_repeatable(scans):
+    """open3d's threaded ICP varies in the last bits between calls; the result we use does
+    not (a seed's mission must repeat exactly)."""
+    truth = relative_pose(POSE_A, POSE_B)
+    results = {
+        (lambda r: (r.delta.tobytes(), r.fitness, r.inlier_rmse))(
+            register_scans(scans["b"], scans["a"], truth + GUESS_ERROR, LoopClosureConfig())
+        )
+        for _ in range(40)
+    }
+    assert len(results) == 1
