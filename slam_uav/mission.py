@@ -158,6 +158,8 @@ class Mission:
         if nav in PLANNERS and not cfg.slam.enabled:
             raise UserError(f"nav '{nav}' flies on the SLAM estimate: slam.enabled must be true")
         spec.check_start(start)
+        if nav == "tour":
+            spec.check_tour()
         git_commit()  # fixed now: what this run's results will name
         self.spec, self.nav_name, self.start, self.cfg = spec, nav, start, cfg
         self.recorder = recorder if recorder is not None else NullRecorder()

@@ -138,6 +138,11 @@ def pixels_to_values(
     return values
 
 
+def read_map_yaml(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """The map YAML's mapping as is (no key checked); :class:`UserError` when unreadable."""
+    return _read_yaml(Path(path))
+
+
 def _read_yaml(path: Path) -> dict[str, Any]:
     try:
         text = path.read_text()

@@ -104,34 +104,48 @@ def _blocked_by_cylinder(p0: np.ndarray, d: np.ndarray, cyl: Cylinder) -> np.nda
 def segments_blocked(p0: np.ndarray, p1: np.ndarray, solids: Sequence[Solid]) -> np.ndarray:
     """(M,) bool: True where the segment ``p0[i] -> p1[i]`` ((M, 3) each, world, m) meets a solid.
 
-    Each solid is tested only on the segments whose bounding box overlaps its own (footprint
-    and z range), so long walls far from a segment cost a few comparisons.
+    Each solid is tested only on the segments still unblocked whose bounding box overlaps its
+    own (footprint and z range); the solids with the largest footprints go first, so in a
+    world of many walls most segments are settled early and drop out (the answer does not
+    depend on the order).
     """
     p0 = np.asarray(p0, dtype=float).reshape(-1, 3)
     p1 = np.asarray(p1, dtype=float).reshape(-1, 3)
     blocked = np.zeros(len(p0), dtype=bool)
-    lo = np.minimum(p0, p1)
-    hi = np.maximum(p0, p1)
-    for solid in solids:
+    active = np.arange(len(p0))
+    lo = np.minimum(p0, p1).T.copy()  # (3, M): contiguous rows for the bounding-box tests
+    hi = np.maximum(p0, p1).T.copy()
+
+    def footprint(solid: Solid) -> float:
+        x0, y0, x1, y1 = solid.aabb_xy()
+        return (x1 - x0) * (y1 - y0)
+
+    for solid in sorted(solids, key=footprint, reverse=True):
+        if active.size == 0:
+            break
         x0, y0, x1, y1 = solid.aabb_xy()
         near = (
-            ~blocked
-            & (lo[:, 0] <= x1)
-            & (hi[:, 0] >= x0)
-            & (lo[:, 1] <= y1)
-            & (hi[:, 1] >= y0)
-            & (lo[:, 2] <= solid.z_max)
-            & (hi[:, 2] >= solid.z_min)
+            (lo[0] <= x1)
+            & (hi[0] >= x0)
+            & (lo[1] <= y1)
+            & (hi[1] >= y0)
+            & (lo[2] <= solid.z_max)
+            & (hi[2] >= solid.z_min)
         )
-        idx = np.flatnonzero(near)
-        if idx.size == 0:
+        local = np.flatnonzero(near)
+        if local.size == 0:
             continue
+        idx = active[local]
         a, d = p0[idx], p1[idx] - p0[idx]
         if isinstance(solid, Cylinder):
             hit = _blocked_by_cylinder(a, d, solid)
         else:
             hit = _blocked_by_box(a, d, solid)
-        blocked[idx[hit]] = True
+        if hit.any():
+            blocked[idx[hit]] = True
+            keep = np.ones(active.size, dtype=bool)
+            keep[local[hit]] = False
+            active, lo, hi = active[keep], lo[:, keep], hi[:, keep]
     return blocked
 
 
@@ -157,9 +171,10 @@ def los_matrix(
         t = tags[r0 : r0 + rows]
         p0 = np.repeat(t, k, axis=0)
         p1 = np.tile(anchors, (len(t), 1))
-        in_range = np.linalg.norm(p1 - p0, axis=1) <= max_range_m
-        clear = ~segments_blocked(p0, p1, solids)
-        out[r0 : r0 + rows] = (in_range & clear).reshape(len(t), k)
+        seen = np.linalg.norm(p1 - p0, axis=1) <= max_range_m
+        near = np.flatnonzero(seen)  # only pairs in range need the line-of-sight test
+        seen[near] = ~segments_blocked(p0[near], p1[near], solids)
+        out[r0 : r0 + rows] = seen.reshape(len(t), k)
     return out
 
 
@@ -383,6 +398,7 @@ def place_anchors(
     sample_spacing_m: float = 0.5,
     min_separation_m: float = 2.0,
     tag_z: float = TAG_HEIGHT_M,
+    max_sites: int | None = None,
 ) -> list[tuple[float, float, float]]:
     """Greedy, deterministic anchor layout: ``existing`` (kept first, in order) plus added sites.
 
@@ -400,11 +416,18 @@ def place_anchors(
     Every placed anchor gets a height unused so far (moved by whole centimetres within
     ``ANCHOR_HEIGHT_RANGE_M``) so the vertical stays observable; its LOS is recomputed at that
     height. Stops once ``target_fraction`` of the samples see ``min_los`` anchors, at
-    ``max_anchors`` anchors in all, or when no candidate helps. Returns (x, y, z) in metres.
+    ``max_anchors`` anchors in all, or when no candidate helps. ``max_sites`` (None: all)
+    keeps every k-th candidate wall site (all its heights) so at most that many candidates
+    remain, bounding the cost in large worlds. Returns (x, y, z) in metres.
     """
     free = free_space(spec)
     samples = free_samples(spec, sample_spacing_m, free)
     sites = candidate_sites(spec, spacing_m, free=free)
+    if max_sites is not None and len(sites) > max_sites:
+        per_site = len(SITE_HEIGHTS_M)
+        stride = math.ceil(len(sites) / max_sites)
+        wall_site = np.arange(len(sites)) // per_site
+        sites = sites[wall_site % stride == 0]
     placed = [tuple(float(v) for v in a) for a in existing]
     used = {round(a[2], 2) for a in placed}
     placed_los = los_matrix(spec, np.array(placed).reshape(-1, 3), samples, tag_z)

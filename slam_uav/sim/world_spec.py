@@ -9,7 +9,8 @@ thickness at both ends so walls meeting at a corner point close the corner. A do
 full-height gap in its wall, ``center_m`` metres along the wall from ``start``.
 
 This module is pure geometry (numpy, pydantic, yaml): no pybullet. The URDF is generated from
-a spec by :mod:`slam_uav.sim.world_urdf` and committed next to the spec.
+a spec by :mod:`slam_uav.sim.world_urdf`: committed next to the spec for the shipped worlds,
+written into a cache at load time for imported and generated ones (:mod:`slam_uav.io.world_source`).
 """
 
 from __future__ import annotations
@@ -295,7 +296,9 @@ class StartPose(_Model):
 class WorldSpec(_Model):
     """One world: walls with doors, obstacles, UWB anchors, 10 start poses and a scripted tour.
 
-    ``tour`` is a waypoint polyline (world xy, m) flown from start 0 at cruise altitude.
+    ``tour`` is a waypoint polyline (world xy, m) flown from start 0 at cruise altitude; it is
+    empty for imported and generated worlds (no scripted path: ``--nav tour`` and the SLAM
+    benchmark refuse them, see :meth:`check_tour`).
     ``floor_margin_m`` is how far the floor and ceiling slabs reach beyond the solids.
     """
 
@@ -307,9 +310,10 @@ class WorldSpec(_Model):
     obstacles: list[Obstacle] = Field(default_factory=list)
     anchors: list[Anchor] = Field(default_factory=list)
     starts: list[StartPose]
-    tour: list[XY] = Field(min_length=1)
+    tour: list[XY] = Field(default_factory=list)
 
     _source_path: Path | None = PrivateAttr(default=None)
+    _urdf_path: Path | None = PrivateAttr(default=None)
 
     @field_validator("starts")
     @classmethod
@@ -350,9 +354,7 @@ class WorldSpec(_Model):
 
     def bounds_xy(self) -> tuple[float, float, float, float]:
         """Footprint bounds of all solids ``(x_min, y_min, x_max, y_max)``, m."""
-        boxes = np.array([s.aabb_xy() for s in self.solids()])
-        lo, hi = boxes[:, :2].min(axis=0), boxes[:, 2:].max(axis=0)
-        return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+        return solids_bounds_xy(self.solids())
 
     def _slab(self, name: str, z_center: float) -> Box:
         x0, y0, x1, y1 = self.bounds_xy()
@@ -378,10 +380,25 @@ class WorldSpec(_Model):
 
     @property
     def urdf_file(self) -> Path:
-        """The committed URDF: next to the YAML it came from, else in :func:`worlds_dir`."""
+        """The URDF to load: the one set by :meth:`use_urdf` (a generated one), else the
+        committed one next to the YAML it came from, else the shipped one in :func:`worlds_dir`."""
+        if self._urdf_path is not None:
+            return self._urdf_path
         if self._source_path is not None:
             return self._source_path.with_suffix(".urdf")
         return urdf_path(self.name)
+
+    def use_urdf(self, path: Path) -> None:
+        """Load the world from ``path`` (a URDF generated from this spec) from now on."""
+        self._urdf_path = Path(path)
+
+    def check_tour(self) -> None:
+        """Raise :class:`UserError` when the world has no scripted tour to fly."""
+        if not self.tour:
+            raise UserError(
+                f"world '{self.name}' has no scripted tour (imported and generated worlds have "
+                "none): use --nav target, wall or explore"
+            )
 
     def check_start(self, index: int) -> None:
         """Raise :class:`UserError` unless ``index`` names one of the start poses."""
@@ -392,7 +409,7 @@ class WorldSpec(_Model):
             )
 
     def tour_length_m(self) -> float:
-        """Length of the tour polyline from start 0 through every waypoint, m."""
+        """Length of the tour polyline from start 0 through every waypoint, m (0 without one)."""
         pts = np.array([self.starts[0].xy, *self.tour])
         return float(np.hypot(*np.diff(pts, axis=0).T).sum())
 
@@ -479,14 +496,29 @@ def rasterize_solids(
     The raster covers the solids' footprint plus ``margin_m`` on every side; its origin is
     snapped to a multiple of the resolution, so the result does not depend on float noise.
     """
+    return rasterize_solid_list(spec.solids(), z_m, resolution_m, margin_m)
+
+
+def solids_bounds_xy(solids: list[Solid]) -> tuple[float, float, float, float]:
+    """Footprint bounds ``(x_min, y_min, x_max, y_max)`` (m) of ``solids`` (non-empty)."""
+    boxes = np.array([s.aabb_xy() for s in solids])
+    lo, hi = boxes[:, :2].min(axis=0), boxes[:, 2:].max(axis=0)
+    return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
+
+def rasterize_solid_list(
+    solids: list[Solid], z_m: float, resolution_m: float = 0.05, margin_m: float = 1.0
+) -> tuple[np.ndarray, tuple[float, float]]:
+    """:func:`rasterize_solids` of a bare list of solids (no spec needed: importers and the
+    floor-plan generator use it before the spec, which needs its start poses, exists)."""
     res = float(resolution_m)
-    x0, y0, x1, y1 = spec.bounds_xy()
+    x0, y0, x1, y1 = solids_bounds_xy(solids)
     ox = math.floor(round((x0 - margin_m) / res, 6)) * res
     oy = math.floor(round((y0 - margin_m) / res, 6)) * res
     cols = math.ceil(round((x1 + margin_m - ox) / res, 6))
     rows = math.ceil(round((y1 + margin_m - oy) / res, 6))
     occupied = np.zeros((rows, cols), dtype=bool)
-    for solid in spec.solids():
+    for solid in solids:
         if not solid.spans_z(z_m):
             continue
         sx0, sy0, sx1, sy1 = solid.aabb_xy()

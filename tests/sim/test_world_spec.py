@@ -255,7 +255,6 @@ def test_nine_starts(tmp_path) -> None:
     ("edit", "words"),
     [
         (lambda d: d["anchors"].append(dict(d["anchors"][0])), ("anchor ids must be unique",)),
-        (lambda d: d.update(tour=[]), ("tour",)),
         (lambda d: d.update(colour="red"), ("colour", "unknown key")),
         (lambda d: d["obstacles"][0].update(kind="sofa"), ("obstacles.0.kind",)),
         (lambda d: d["walls"][4]["doors"][0].update(width_m=0.8), ("width_m",)),
@@ -268,6 +267,16 @@ def test_other_invalid_specs(tmp_path, edit, words) -> None:
     with pytest.raises(UserError) as excinfo:
         load_world_spec(_write(tmp_path, data))
     _assert_one_line_user_error(excinfo, *words)
+
+
+def test_a_world_without_tour_loads_but_refuses_to_fly_one(tmp_path) -> None:
+    data = _small_data()
+    del data["tour"]
+    spec = load_world_spec(_write(tmp_path, data))
+    assert spec.tour == [] and spec.tour_length_m() == 0.0
+    with pytest.raises(UserError) as excinfo:
+        spec.check_tour()
+    _assert_one_line_user_error(excinfo, "no scripted tour", "--nav target")
 
 
 def test_spec_name_must_match_file_name(tmp_path) -> None:
