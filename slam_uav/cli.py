@@ -29,9 +29,33 @@ console = Console(stderr=True)
 out_console = Console()
 
 
-@app.command("worlds")
-def worlds_cmd() -> None:
-    """List the bundled worlds: free area, obstacles, anchors, start poses."""
+worlds_app = typer.Typer(
+    help="List the bundled worlds, describe any world (name or file), generate floor plans."
+)
+app.add_typer(worlds_app, name="worlds")
+
+
+@worlds_app.callback(invoke_without_command=True)
+def worlds_cmd(
+    ctx: typer.Context,
+    describe: Annotated[
+        str | None,
+        typer.Option(
+            help="describe this world: a name, world spec YAML, HouseExpo JSON or map_server YAML"
+        ),
+    ] = None,
+    write_spec: Annotated[
+        Path | None, typer.Option(help="with --describe: write the world's spec YAML here")
+    ] = None,
+) -> None:
+    """List the bundled worlds (free area, obstacles, anchors, start poses), or --describe one."""
+    if ctx.invoked_subcommand is not None:
+        return
+    if write_spec is not None and describe is None:
+        raise UserError("--write-spec needs --describe WORLD")
+    if describe is not None:
+        _describe_world(describe, write_spec)
+        return
     from slam_uav.eval.truth_map import free_area_m2
     from slam_uav.sim.world_spec import list_world_names, load_world_spec
 
@@ -49,6 +73,57 @@ def worlds_cmd() -> None:
             f"{spec.tour_length_m():.0f}",
         )
     out_console.print(table)
+
+
+def _describe_world(world: str, write_spec: Path | None) -> None:
+    """Print what ``world`` was built into; write its spec YAML to ``write_spec`` if given."""
+    from slam_uav.eval.truth_map import free_area_m2
+    from slam_uav.io.world_source import resolve_world, world_kind
+    from slam_uav.io.world_source import write_spec as write
+
+    kind = world_kind(world)
+    spec = resolve_world(world)
+    table = Table(title=f"world {spec.name}", show_header=False)
+    rows = [
+        ("source", f"{kind}: {world}"),
+        ("description", spec.description),
+        ("free area m²", f"{free_area_m2(spec):.1f}"),
+        ("walls (bodies)", f"{len(spec.walls)} ({len(spec.wall_boxes())} boxes)"),
+        ("obstacles", str(len(spec.obstacles))),
+        ("anchors", str(len(spec.anchors))),
+        ("starts", " ".join(f"({s.x:g}, {s.y:g}, {s.yaw_deg:g}°)" for s in spec.starts)),
+        ("tour m", f"{spec.tour_length_m():.0f}" if spec.tour else "none"),
+        ("urdf", str(spec.urdf_file)),
+    ]
+    for key, value in rows:
+        table.add_row(key, value)
+    out_console.print(table)
+    if write_spec is not None:
+        written = write(spec, write_spec)
+        out_console.print(f"wrote {write_spec} (world '{written.name}', loads with --world)")
+
+
+@worlds_app.command("generate")
+def worlds_generate_cmd(
+    out: Annotated[Path, typer.Option(help="spec YAML to write (its stem names the world)")],
+    seed: Annotated[int, typer.Option(help="random seed; the same seed gives the same plan")] = 0,
+    area: Annotated[float, typer.Option(help="building footprint, m²")] = 120.0,
+    obstacles: Annotated[int, typer.Option(help="free-standing obstacles")] = 4,
+) -> None:
+    """A procedural multi-room floor plan (rooms, doors, corridors, islands, obstacles)."""
+    from slam_uav.io.world_source import write_spec
+    from slam_uav.sim.floorplan import generate_floor_plan
+
+    spec = generate_floor_plan(seed, area, obstacles, name=_world_name_of(out))
+    write_spec(spec, out)
+    out_console.print(f"wrote {out}: {spec.description}, {len(spec.anchors)} anchors")
+
+
+def _world_name_of(path: Path) -> str:
+    from slam_uav.io.world_source import check_spec_path
+
+    check_spec_path(path)
+    return path.stem
 
 
 @app.command("run")

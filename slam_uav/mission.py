@@ -54,6 +54,7 @@ from slam_uav.eval.truth_map import (
 from slam_uav.io.atomic import atomic_write_text
 from slam_uav.io.map_server import write_map
 from slam_uav.io.tum import write_tum
+from slam_uav.io.world_source import resolve_world
 from slam_uav.nav.base import NavInput, Planner, ScanView, transform_xy
 from slam_uav.nav.explore import ExplorePlanner
 from slam_uav.nav.safety import SafetyLayer
@@ -64,7 +65,7 @@ from slam_uav.sim.altitude_filter import AltitudeFilter
 from slam_uav.sim.controller import FlightController, FlightState
 from slam_uav.sim.rate import RateTimer
 from slam_uav.sim.simulator import Simulator, StepOutput
-from slam_uav.sim.world_spec import WorldSpec, load_world_spec
+from slam_uav.sim.world_spec import WorldSpec
 from slam_uav.slam.estimator import Estimator
 from slam_uav.types import Pose2, PoseEstimate, PositionCommand, Setpoint, VelocityCommand
 from slam_uav.viz.recorder import NullRecorder, RerunRecorder
@@ -656,8 +657,10 @@ def run_mission(
     rrd_path: Path | None,
     progress: Callable[[float, float], None] | None = None,
 ) -> MissionOutcome:
-    """Validate inputs, fly one mission, write its outputs into ``out_dir``."""
-    spec = load_world_spec(world)
+    """Validate inputs, fly one mission, write its outputs into ``out_dir``.
+
+    ``world`` is anything :func:`~slam_uav.io.world_source.resolve_world` accepts."""
+    spec = resolve_world(world)
     mission = Mission(spec, nav, start, cfg, progress=progress)  # validates before any write
     prepare_output_dir(out_dir)
     if rrd_path is not None:

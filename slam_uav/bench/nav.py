@@ -23,11 +23,11 @@ class NavCase:
 def run_nav_case(case: NavCase, base_overrides: tuple[str, ...] = ()) -> dict[str, Any]:
     """Fly one case in this process (recording off); its results and a decimated true path."""
     from slam_uav.config import load_config
+    from slam_uav.io.world_source import resolve_world
     from slam_uav.mission import TRAJECTORY_RATE_HZ, Mission
-    from slam_uav.sim.world_spec import load_world_spec
 
     cfg = load_config(None, [*base_overrides, f"seed={case.seed}"])
-    outcome = Mission(load_world_spec(case.world), case.nav, case.start, cfg).run()
+    outcome = Mission(resolve_world(case.world), case.nav, case.start, cfg).run()
     step = max(1, round(TRAJECTORY_RATE_HZ / PATH_RATE_HZ))
     xy = outcome.trajectory_gt.xyz[::step, :2]
     return {

@@ -32,7 +32,7 @@ def nav_report(runs: list[dict[str, Any]], out: Path) -> str:
     """results.csv, results.parquet, table.md, runs.json and per-world figures; the table."""
     from slam_uav.eval.nav_bench import row_of, table_markdown, write_csv, write_runs_json
     from slam_uav.eval.truth_map import truth_raster
-    from slam_uav.sim.world_spec import load_world_spec
+    from slam_uav.io.world_source import resolve_world, world_label
     from slam_uav.viz.figures import plot_nav_coverage, plot_nav_stops, plot_nav_trajectories
 
     rows = [row_of(r) for r in runs]
@@ -42,13 +42,14 @@ def nav_report(runs: list[dict[str, Any]], out: Path) -> str:
     table = table_markdown(rows, commits_of(runs))
     atomic_write_text(out / "table.md", table)
     for world in sorted({r["case"]["world"] for r in runs}):
-        raster = truth_raster(load_world_spec(world))
+        raster = truth_raster(resolve_world(world))
+        label = world_label(world)  # a world given as a path names its figures by its stem
         plot_nav_trajectories(
             runs, world, raster.occupied, raster.origin_xy_m, raster.resolution_m,
-            out / f"{world}_trajectories.png",
+            out / f"{label}_trajectories.png",
         )  # fmt: skip
-        plot_nav_stops(runs, world, out / f"{world}_stops.png")
-        plot_nav_coverage(runs, world, out / f"{world}_coverage.png")
+        plot_nav_stops(runs, world, out / f"{label}_stops.png")
+        plot_nav_coverage(runs, world, out / f"{label}_coverage.png")
     return table
 
 

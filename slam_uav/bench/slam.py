@@ -22,11 +22,11 @@ def run_case(case: Case, base_overrides: tuple[str, ...] = ()) -> dict[str, Any]
     """Fly one case in this process; returns its results and error series."""
     from slam_uav.config import load_config
     from slam_uav.eval.slam_metrics import error_series
+    from slam_uav.io.world_source import resolve_world
     from slam_uav.mission import Mission
-    from slam_uav.sim.world_spec import load_world_spec
 
     cfg = load_config(None, [*base_overrides, f"seed={case.seed}", *VARIANTS[case.variant]])
-    spec = load_world_spec(case.world)
+    spec = resolve_world(case.world)
     mission = Mission(spec, "tour", 0, cfg)
     outcome = mission.run()
     series = {}

@@ -1,0 +1,183 @@
+"""``--world``: one place that turns a world name or file into a loadable :class:`WorldSpec`.
+
+Accepted (:func:`world_kind` decides, from the text alone and the file's content):
+
+* a shipped world's name (``map2``; ``slam-uav worlds`` lists them);
+* a world spec YAML (``.yaml``/``.yml`` without an ``image`` key);
+* a ROS map_server map: its YAML (``.yaml``/``.yml`` with ``image:``), see
+  :mod:`slam_uav.io.map_world`;
+* a HouseExpo plan (``.json``), see :mod:`slam_uav.io.houseexpo`.
+
+Every spec returned has a URDF pybullet can load: shipped worlds (and spec files with a URDF
+beside them) keep their committed one; for the others the URDF is generated from the spec
+into :func:`urdf_cache_dir`, under a name holding the SHA-256 of its text, written atomically
+(temporary name, then rename), so concurrent workers of a sweep can all load the world from its
+path string. Imports are remembered per process (keyed by the file's path, size and
+modification time), since a sweep resolves the same world once per run.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import os
+import re
+from pathlib import Path
+
+import yaml
+
+from slam_uav.errors import UserError
+from slam_uav.io.atomic import atomic_write_text
+from slam_uav.sim.world_spec import (
+    WorldSpec,
+    list_world_names,
+    load_world_spec,
+    worlds_dir,
+)
+from slam_uav.sim.world_urdf import world_urdf_text
+
+WORLD_FILE_SUFFIXES = (".yaml", ".yml", ".json")
+_NAME = re.compile(r"^[a-z][a-z0-9_]*$")
+
+
+def looks_like_path(text: str | Path) -> bool:
+    """True when ``text`` names a file rather than a shipped world."""
+    if isinstance(text, Path):
+        return True
+    return "/" in text or os.sep in text or Path(text).suffix.lower() != ""
+
+
+def world_kind(name_or_path: str | Path) -> str:
+    """``"name"``, ``"spec"``, ``"map_server"`` or ``"houseexpo"``; :class:`UserError` for a
+    missing file or one of another type."""
+    if not looks_like_path(name_or_path):
+        return "name"
+    path = Path(name_or_path)
+    if not path.exists():
+        raise UserError(f"world file {path} does not exist")
+    if not path.is_file():
+        raise UserError(f"world file {path} is not a file")
+    suffix = path.suffix.lower()
+    if suffix == ".json":
+        return "houseexpo"
+    if suffix in (".pgm", ".png"):
+        raise UserError(f"{path} is a map image: pass its map_server YAML (with image: ...)")
+    if suffix not in (".yaml", ".yml"):
+        raise UserError(
+            f"world file {path}: unknown type '{suffix}' (a world spec or map_server .yaml, "
+            "or a HouseExpo .json)"
+        )
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return "spec"  # the spec loader reports the problem in its own words
+    return "map_server" if isinstance(data, dict) and "image" in data else "spec"
+
+
+def resolve_world(name_or_path: str | Path) -> WorldSpec:
+    """The world named or stored at ``name_or_path``, ready to load (see module docstring)."""
+    kind = world_kind(name_or_path)
+    if kind == "name":
+        known = list_world_names()
+        if name_or_path not in known:
+            raise UserError(f"unknown world '{name_or_path}' (known: {', '.join(known)})")
+        return load_world_spec(str(name_or_path))
+    path = Path(name_or_path).resolve()
+    stat = path.stat()
+    spec = _load_cached(kind, str(path), stat.st_size, stat.st_mtime_ns)
+    return spec.model_copy(deep=True)
+
+
+@functools.lru_cache(maxsize=64)
+def _load_cached(kind: str, path: str, size: int, mtime_ns: int) -> WorldSpec:
+    del size, mtime_ns  # part of the cache key only
+    if kind == "houseexpo":
+        from slam_uav.io.houseexpo import import_houseexpo
+
+        spec = import_houseexpo(path)
+    elif kind == "map_server":
+        from slam_uav.io.map_world import import_map_server
+
+        spec = import_map_server(path)
+    else:
+        spec = load_world_spec(Path(path))
+    ensure_urdf(spec)
+    return spec
+
+
+def urdf_cache_dir() -> Path:
+    """Where generated world URDFs go: ``$SLAM_UAV_CACHE_DIR/worlds``, else
+    ``$XDG_CACHE_HOME/slam_uav/worlds``, else ``~/.cache/slam_uav/worlds``."""
+    root = os.environ.get("SLAM_UAV_CACHE_DIR")
+    if root:
+        return Path(root) / "worlds"
+    xdg = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(xdg) / "slam_uav" / "worlds"
+
+
+def ensure_urdf(spec: WorldSpec) -> Path:
+    """The URDF ``spec`` loads from; generated into :func:`urdf_cache_dir` (and set on the
+    spec) when the spec has no committed one."""
+    if spec.urdf_file.is_file():
+        return spec.urdf_file
+    text = world_urdf_text(spec)
+    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
+    folder = urdf_cache_dir()
+    path = folder / f"{spec.name}-{digest}.urdf"
+    if not path.is_file():
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise UserError(f"cannot create the URDF cache {folder}: {exc.strerror}") from None
+        atomic_write_text(path, text)
+    spec.use_urdf(path)
+    return path
+
+
+def world_label(name_or_path: str) -> str:
+    """A short, file-name-safe label of a world argument (its name, or the file's stem)."""
+    text = Path(name_or_path).stem if looks_like_path(name_or_path) else name_or_path
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", text) or "world"
+
+
+def is_shipped(spec: WorldSpec) -> bool:
+    """True for a world of :func:`slam_uav.sim.world_spec.worlds_dir`."""
+    src = spec.source_path
+    return src is not None and src.parent == worlds_dir().resolve()
+
+
+def spec_yaml_text(spec: WorldSpec) -> str:
+    """``spec`` as world spec YAML (every field; floats as Python writes them, so the file
+    loads back to the same spec)."""
+    data = spec.model_dump(mode="json")
+    header = f"# {spec.description}\n" if spec.description else ""
+    return header + yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
+
+
+def write_spec(spec: WorldSpec, path: str | Path) -> WorldSpec:
+    """Write ``spec`` to ``path`` (a ``.yaml`` whose stem names the world) atomically, after
+    proving that the text loads back to the same spec; returns the spec as named there."""
+    path = check_spec_path(path)
+    named = spec.model_copy(update={"name": path.stem})
+    text = spec_yaml_text(named)
+    back = WorldSpec.model_validate(yaml.safe_load(text))
+    if back.model_dump(mode="json") != named.model_dump(mode="json"):
+        raise RuntimeError("the spec YAML does not load back to the same spec")
+    atomic_write_text(path, text)
+    return back
+
+
+def check_spec_path(path: str | Path) -> Path:
+    """``path`` if a world spec can be written there (``.yaml``, its stem a world name, its
+    folder existing); :class:`UserError` otherwise."""
+    path = Path(path)
+    if path.suffix.lower() not in (".yaml", ".yml"):
+        raise UserError(f"spec file {path} must end in .yaml")
+    if not _NAME.match(path.stem):
+        raise UserError(
+            f"spec file name '{path.stem}' is not a world name (lower-case letters, digits "
+            "and _, starting with a letter): the name in the file must match it"
+        )
+    if not path.parent.is_dir():
+        raise UserError(f"cannot write {path}: folder {path.parent} does not exist")
+    return path
