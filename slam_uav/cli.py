@@ -218,6 +218,10 @@ def _int_list(text: str, what: str) -> list[int]:
 
 
 EXECUTOR_HELP = "where runs execute: local (process pool) or ray (a Ray cluster)"
+WORLDS_HELP = (
+    "comma-separated worlds: names, world spec / map_server .yaml or HouseExpo .json paths, "
+    "and generated:N[:SEED] (N generated floor plans, written into OUT/worlds)"
+)
 # options shared by the bench commands
 JobsOption = Annotated[int, typer.Option(help="worker processes / Ray CPUs [cores]")]
 SetEveryRunOption = Annotated[
@@ -291,7 +295,7 @@ def _stored_sweep(
 
 @bench_app.command("slam")
 def bench_slam_cmd(
-    worlds: Annotated[str, typer.Option(help="comma-separated world names")] = "map1,map2",
+    worlds: Annotated[str, typer.Option(help=WORLDS_HELP)] = "map1,map2",
     seeds: Annotated[str, typer.Option(help="comma-separated seeds")] = "0,1,2",
     jobs: JobsOption = 0,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("runs/bench-slam"),
@@ -304,16 +308,22 @@ def bench_slam_cmd(
     from slam_uav.bench.report import slam_report
     from slam_uav.bench.store import RunSpec
     from slam_uav.eval.slam_bench import VARIANTS
+    from slam_uav.io.world_source import materialize_world_list, parse_world_list, resolve_world
     from slam_uav.mission import prepare_output_dir
-    from slam_uav.sim.world_spec import load_world_spec
 
-    world_list = [w.strip() for w in worlds.split(",") if w.strip()]
-    for w in world_list:
-        load_world_spec(w)
+    entries = parse_world_list(worlds)
+    for w in entries:
+        if isinstance(w, str):
+            resolve_world(w).check_tour()  # the SLAM benchmark flies the scripted tour
+        else:
+            raise UserError(
+                "bench slam flies the worlds' scripted tours: generated worlds have none"
+            )
     seed_list = _int_list(seeds, "--seeds")
     overrides = tuple(set_ or [])
     load_config(None, list(overrides))  # validate before spawning anything
     prepare_output_dir(out)
+    world_list = materialize_world_list(entries, out)
     specs = [
         RunSpec("slam", w, v, 0, sd, overrides)
         for w in world_list
@@ -348,7 +358,7 @@ def _start_list(text: str) -> list[int]:
 
 @bench_app.command("nav")
 def bench_nav_cmd(
-    worlds: Annotated[str, typer.Option(help="comma-separated world names")] = "map1,map2",
+    worlds: Annotated[str, typer.Option(help=WORLDS_HELP)] = "map1,map2",
     navs: Annotated[
         str, typer.Option(help="comma-separated algorithms: target, wall, explore")
     ] = "target,wall,explore",
@@ -364,11 +374,12 @@ def bench_nav_cmd(
     """Navigation: worlds x algorithms x start positions x seeds, as in the paper's Tables 1-2."""
     from slam_uav.bench.report import nav_report
     from slam_uav.bench.store import RunSpec
+    from slam_uav.io.world_source import materialize_world_list, parse_world_list, resolve_world
     from slam_uav.mission import PLANNERS, prepare_output_dir
-    from slam_uav.sim.world_spec import load_world_spec
+    from slam_uav.sim.world_spec import START_COUNT
 
-    world_list = [w.strip() for w in worlds.split(",") if w.strip()]
-    specs_by_world = {w: load_world_spec(w) for w in world_list}
+    entries = parse_world_list(worlds)
+    specs_by_world = {w: resolve_world(w) for w in entries if isinstance(w, str)}
     nav_list = [n.strip() for n in navs.split(",") if n.strip()]
     for n in nav_list:
         if n not in PLANNERS:
@@ -377,12 +388,17 @@ def bench_nav_cmd(
     for spec in specs_by_world.values():
         for st in start_list:
             spec.check_start(st)
+    if len(specs_by_world) < len(entries):  # generated worlds have START_COUNT starts
+        for st in start_list:
+            if not 0 <= st < START_COUNT:
+                raise UserError(f"start {st} out of range: generated worlds have starts 0..9")
     seed_list = _int_list(seeds, "--seeds")
     overrides = tuple(set_ or [])
     load_config(None, list(overrides))  # validate before spawning anything
-    if not (world_list and nav_list and start_list and seed_list):
+    if not (entries and nav_list and start_list and seed_list):
         raise UserError("nothing to run: worlds, algorithms, starts and seeds must be non-empty")
     prepare_output_dir(out)
+    world_list = materialize_world_list(entries, out)
     specs = [
         RunSpec("nav", w, n, st, sd, overrides)
         for w in world_list

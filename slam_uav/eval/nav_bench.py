@@ -81,6 +81,8 @@ def table_markdown(rows: list[dict[str, Any]], commit: str | None) -> str:
         "std over all runs of that algorithm (completed or not). Paper: Tables 1-2 of Oral et "
         "al. (2020), mean ± std over 10 starts.\n\n"
     )
+    if len({r["world"] for r in rows}) > 1:
+        out.write(summary_markdown(rows))
     for world in sorted({r["world"] for r in rows}):
         wr = [r for r in rows if r["world"] == world]
         starts = sorted({r["start"] for r in wr})
@@ -129,6 +131,42 @@ def table_markdown(rows: list[dict[str, Any]], commit: str | None) -> str:
                 f"{np.mean(target) / np.mean(wall):.2f}\n"
             )
         out.write("\n")
+    return out.getvalue()
+
+
+def _spread(values: list[float], digits: int = 0) -> str:
+    vals = [float(v) for v in values if v is not None and np.isfinite(v)]
+    if not vals:
+        return "n/a"
+    p10, med, p90 = np.percentile(vals, [10, 50, 90])
+    return f"{med:.{digits}f} [{p10:.{digits}f}, {p90:.{digits}f}]"
+
+
+def summary_markdown(rows: list[dict[str, Any]]) -> str:
+    """Across all worlds, per algorithm: completion rate, collisions, and the distance, time
+    and coverage distributions (median [10th, 90th percentile]) over the runs."""
+    worlds = sorted({r["world"] for r in rows})
+    out = io.StringIO()
+    out.write(f"## All {len(worlds)} worlds\n\n")
+    out.write(
+        "| algorithm | worlds | runs | completed | runs with collisions | collisions |"
+        " distance m | time s | final coverage |\n|---|---|---|---|---|---|---|---|---|\n"
+    )
+    for nav in ("target", "wall", "explore"):
+        nr = [r for r in rows if r["nav"] == nav]
+        if not nr:
+            continue
+        done = sum(bool(r["completed"]) for r in nr)
+        hit = sum(int(r["collisions"] or 0) > 0 for r in nr)
+        out.write(
+            f"| {NAV_LABELS.get(nav, nav)} | {len({r['world'] for r in nr})} | {len(nr)} | "
+            f"{done}/{len(nr)} ({100.0 * done / len(nr):.0f} %) | {hit} | "
+            f"{sum(int(r['collisions'] or 0) for r in nr)} | "
+            f"{_spread([r['distance_m'] for r in nr])} | "
+            f"{_spread([r['sim_time_s'] for r in nr])} | "
+            f"{_spread([r['coverage'] for r in nr], 3)} |\n"
+        )
+    out.write("\nDistributions: median [10th, 90th percentile] over the runs.\n\n")
     return out.getvalue()
 
 

@@ -181,3 +181,64 @@ def check_spec_path(path: str | Path) -> Path:
     if not path.parent.is_dir():
         raise UserError(f"cannot write {path}: folder {path.parent} does not exist")
     return path
+
+
+# --------------------------------------------------------------------------- world lists
+
+GENERATED_AREA_M2 = 120.0
+"""Footprint of the worlds of ``generated:N[:seed]``, m²."""
+GENERATED_OBSTACLES = 4
+_GENERATED = re.compile(r"^generated:(\d+)(?::(\d+))?$")
+
+
+def parse_world_list(text: str) -> list[str | tuple[int, int]]:
+    """Entries of a comma-separated ``--worlds``: a world argument (name or path, checked with
+    :func:`resolve_world`) or ``(count, first_seed)`` for ``generated:N[:seed]`` (seed 0 by
+    default). :class:`UserError` for a malformed entry or an unknown world."""
+    entries: list[str | tuple[int, int]] = []
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        if part.startswith("generated"):
+            m = _GENERATED.match(part)
+            if not m or int(m.group(1)) < 1:
+                raise UserError(f"--worlds: '{part}' is not generated:N or generated:N:SEED")
+            entries.append((int(m.group(1)), int(m.group(2) or 0)))
+        else:
+            resolve_world(part)
+            entries.append(part)
+    return entries
+
+
+def generated_world_path(folder: Path, seed: int) -> Path:
+    """Where ``generated:`` puts the world of ``seed``: ``folder/worlds/gen_s<seed>.yaml``."""
+    return Path(folder) / "worlds" / f"gen_s{seed}.yaml"
+
+
+def materialize_world_list(entries: list[str | tuple[int, int]], folder: Path) -> list[str]:
+    """World arguments for :func:`parse_world_list` entries: each ``generated`` entry becomes
+    the spec files of its seeds, generated (:data:`GENERATED_AREA_M2`,
+    :data:`GENERATED_OBSTACLES`) and written into ``folder/worlds`` so that worker processes
+    load them by path; a file already holding the same spec is left as is. Order kept,
+    duplicates dropped."""
+    from slam_uav.sim.floorplan import generate_floor_plan
+
+    out: list[str] = []
+    for entry in entries:
+        if isinstance(entry, str):
+            names = [entry]
+        else:
+            count, first = entry
+            names = []
+            for seed in range(first, first + count):
+                path = generated_world_path(folder, seed)
+                spec = generate_floor_plan(
+                    seed, GENERATED_AREA_M2, GENERATED_OBSTACLES, name=path.stem
+                )
+                path.parent.mkdir(parents=True, exist_ok=True)
+                text = spec_yaml_text(spec)
+                if not (path.is_file() and path.read_text() == text):
+                    write_spec(spec, path)
+                names.append(str(path))
+        out += [n for n in names if n not in out]
+    return out
