@@ -101,7 +101,29 @@ def _blocked_by_cylinder(p0: np.ndarray, d: np.ndarray, cyl: Cylinder) -> np.nda
     return hits_xy & (lo <= hi)
 
 
-def segments_blocked(p0: np.ndarray, p1: np.ndarray, solids: Sequence[Solid]) -> np.ndarray:
+@dataclass(frozen=True)
+class SolidSet:
+    """Solids ready for :func:`segments_blocked`: largest footprint first, with their bounds
+    ``(x_min, y_min, x_max, y_max, z_min, z_max)`` (m) as rows of ``bounds``. Build it once
+    with :meth:`of` when the same solids are tested many times."""
+
+    solids: tuple[Solid, ...]
+    bounds: tuple[tuple[float, float, float, float, float, float], ...]
+
+    @staticmethod
+    def of(solids: Sequence[Solid]) -> SolidSet:
+        rows = [(*s.aabb_xy(), s.z_min, s.z_max) for s in solids]
+        order = sorted(
+            range(len(rows)),
+            key=lambda i: (rows[i][2] - rows[i][0]) * (rows[i][3] - rows[i][1]),
+            reverse=True,
+        )
+        return SolidSet(tuple(solids[i] for i in order), tuple(rows[i] for i in order))
+
+
+def segments_blocked(
+    p0: np.ndarray, p1: np.ndarray, solids: Sequence[Solid] | SolidSet
+) -> np.ndarray:
     """(M,) bool: True where the segment ``p0[i] -> p1[i]`` ((M, 3) each, world, m) meets a solid.
 
     Each solid is tested only on the segments still unblocked whose bounding box overlaps its
@@ -115,22 +137,17 @@ def segments_blocked(p0: np.ndarray, p1: np.ndarray, solids: Sequence[Solid]) ->
     active = np.arange(len(p0))
     lo = np.minimum(p0, p1).T.copy()  # (3, M): contiguous rows for the bounding-box tests
     hi = np.maximum(p0, p1).T.copy()
-
-    def footprint(solid: Solid) -> float:
-        x0, y0, x1, y1 = solid.aabb_xy()
-        return (x1 - x0) * (y1 - y0)
-
-    for solid in sorted(solids, key=footprint, reverse=True):
+    group = solids if isinstance(solids, SolidSet) else SolidSet.of(list(solids))
+    for solid, (x0, y0, x1, y1, z0, z1) in zip(group.solids, group.bounds, strict=True):
         if active.size == 0:
             break
-        x0, y0, x1, y1 = solid.aabb_xy()
         near = (
             (lo[0] <= x1)
             & (hi[0] >= x0)
             & (lo[1] <= y1)
             & (hi[1] >= y0)
-            & (lo[2] <= solid.z_max)
-            & (hi[2] >= solid.z_min)
+            & (lo[2] <= z1)
+            & (hi[2] >= z0)
         )
         local = np.flatnonzero(near)
         if local.size == 0:
@@ -155,16 +172,18 @@ def los_matrix(
     sample_xy: np.ndarray,
     tag_z: float = TAG_HEIGHT_M,
     max_range_m: float = MAX_RANGE_M,
+    solids: SolidSet | None = None,
 ) -> np.ndarray:
     """(N, K) bool: anchor k (``anchors_xyz`` (K, 3), world, m) is in line of sight and within
-    ``max_range_m`` (3D, m) of a tag at ``(sample_xy[n], tag_z)`` (``sample_xy`` (N, 2), m)."""
+    ``max_range_m`` (3D, m) of a tag at ``(sample_xy[n], tag_z)`` (``sample_xy`` (N, 2), m).
+    ``solids``: the spec's solids prepared once (:meth:`SolidSet.of`), for repeated calls."""
     anchors = np.asarray(anchors_xyz, dtype=float).reshape(-1, 3)
     xy = np.asarray(sample_xy, dtype=float).reshape(-1, 2)
     n, k = len(xy), len(anchors)
     out = np.zeros((n, k), dtype=bool)
     if n == 0 or k == 0:
         return out
-    solids = spec.solids()
+    solids = SolidSet.of(spec.solids()) if solids is None else solids
     tags = np.column_stack((xy, np.full(n, float(tag_z))))
     rows = max(1, _CHUNK_PAIRS // k)
     for r0 in range(0, n, rows):
@@ -430,9 +449,10 @@ def place_anchors(
         sites = sites[wall_site % stride == 0]
     placed = [tuple(float(v) for v in a) for a in existing]
     used = {round(a[2], 2) for a in placed}
-    placed_los = los_matrix(spec, np.array(placed).reshape(-1, 3), samples, tag_z)
+    group = SolidSet.of(spec.solids())
+    placed_los = los_matrix(spec, np.array(placed).reshape(-1, 3), samples, tag_z, solids=group)
     counts = placed_los.sum(axis=1)
-    los = los_matrix(spec, sites, samples, tag_z)
+    los = los_matrix(spec, sites, samples, tag_z, solids=group)
     los_i = los.astype(np.int32)
     alive = np.ones(len(sites), dtype=bool)
     n = len(samples)
@@ -462,7 +482,7 @@ def place_anchors(
         used.add(z)
         placed.append((x, y, z))
         alive[pick] = False
-        new = los_matrix(spec, np.array([[x, y, z]]), samples, tag_z)
+        new = los_matrix(spec, np.array([[x, y, z]]), samples, tag_z, solids=group)
         placed_los = np.hstack((placed_los, new))
         counts = counts + new[:, 0]
     return placed

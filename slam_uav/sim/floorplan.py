@@ -281,10 +281,17 @@ def _check(nav: Navigable, plan: _Plan) -> None:
 
 
 def generate_floor_plan(
-    seed: int, area_m2: float, obstacles: int, name: str | None = None
+    seed: int,
+    area_m2: float,
+    obstacles: int,
+    name: str | None = None,
+    aspect: float | None = None,
 ) -> WorldSpec:
     """A procedural world of about ``area_m2`` m² (outer wall centre lines) with
-    ``obstacles`` free-standing obstacles; the same arguments give the same world."""
+    ``obstacles`` free-standing obstacles; the same arguments give the same world.
+    ``aspect`` (long side / short side, >= 1) is drawn from [1, 1.8] when None."""
+    if aspect is not None and not 1.0 <= aspect <= 10.0:
+        raise UserError(f"aspect must be 1..10, got {aspect:g}")
     if not AREA_RANGE_M2[0] <= area_m2 <= AREA_RANGE_M2[1]:
         raise UserError(
             f"--area must be {AREA_RANGE_M2[0]:g}..{AREA_RANGE_M2[1]:g} m², got {area_m2:g}"
@@ -296,7 +303,7 @@ def generate_floor_plan(
     for attempt in range(MAX_ATTEMPTS):
         rng = np.random.default_rng([int(seed), attempt])
         try:
-            return _attempt(rng, area_m2, obstacles, name, seed)
+            return _attempt(rng, area_m2, obstacles, name, seed, aspect)
         except _Retry as exc:
             problem = str(exc)
     raise UserError(
@@ -306,9 +313,15 @@ def generate_floor_plan(
 
 
 def _attempt(
-    rng: np.random.Generator, area_m2: float, n_obstacles: int, name: str, seed: int
+    rng: np.random.Generator,
+    area_m2: float,
+    n_obstacles: int,
+    name: str,
+    seed: int,
+    aspect: float | None,
 ) -> WorldSpec:
-    aspect = rng.uniform(1.0, 1.8)
+    drawn = rng.uniform(1.0, 1.8)  # drawn always: the same stream with or without aspect
+    aspect = drawn if aspect is None else aspect
     width = _round(math.sqrt(area_m2 * aspect))
     height = _round(area_m2 / width)
     if min(width, height) < MIN_ROOM_M:
