@@ -7,9 +7,11 @@ cells are *solid*, and so is everything beyond the image's edge (the world is cl
 
 Only the skin of the solid matters to the vehicle and its sensors, so solid cells farther than
 :data:`SKIN_CELLS` cells (Chebyshev) from every free cell are dropped; the rest become
-full-height axis-aligned wall boxes: runs of solid cells along each row, and a run merged with
-the identical run of the rows above it into one rectangle (exact, so the union of the boxes is
-the solid skin, cell for cell). A rectangle thicker than 1 m (the spec's limit) is cut into
+full-height axis-aligned wall boxes (:func:`cover_rectangles`): runs of solid cells along each
+row merged with the identical runs of the following rows, the same along columns, the wide
+rectangles of the first and the tall ones of the second kept (overlapping where walls cross),
+and whatever they miss covered by row runs; the union of the boxes is the solid skin, cell for
+cell. A rectangle thicker than 1 m (the spec's limit) is cut into
 strips; a square one into two halves (a wall needs a length). A 60 m x 60 m office at 0.1 m is
 a few hundred boxes.
 
@@ -71,6 +73,23 @@ def merge_rectangles(mask: np.ndarray) -> list[tuple[int, int, int, int]]:
         for run in sorted(runs - set(open_rects)):
             open_rects[run] = r
     return sorted(out)
+
+
+def cover_rectangles(mask: np.ndarray) -> list[tuple[int, int, int, int]]:
+    """Rectangles (as :func:`merge_rectangles`) whose union is ``mask`` exactly, overlapping
+    where walls cross: the wide rectangles of the row-run merge, the tall ones of the
+    column-run merge (so a straight wall stays one box through its junctions), and the
+    row-run merge of whatever cells those leave uncovered."""
+    wide = [r for r in merge_rectangles(mask) if r[3] - r[1] >= r[2] - r[0]]
+    tall = [
+        (c0, r0, c1, r1)
+        for r0, c0, r1, c1 in merge_rectangles(mask.T)
+        if c1 - c0 > r1 - r0  # in the transposed frame: taller than wide
+    ]
+    covered = np.zeros_like(mask, dtype=bool)
+    for r0, c0, r1, c1 in wide + tall:
+        covered[r0:r1, c0:c1] = True
+    return sorted(wide + tall + merge_rectangles(mask & ~covered))
 
 
 def rectangle_walls(
@@ -142,7 +161,7 @@ def import_map_server(path: str | Path) -> WorldSpec:
     if solid.all():
         raise UserError(f"map {path} has no free space (every cell is occupied or unknown)")
     pad = SKIN_CELLS
-    rects = merge_rectangles(skin(solid, pad))
+    rects = cover_rectangles(skin(solid, pad))
     walls = rectangle_walls(rects, (origin[0] - pad * res, origin[1] - pad * res), res)
     spec, _ = complete_world(
         world_name(path),

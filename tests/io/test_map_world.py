@@ -12,6 +12,7 @@ from slam_uav.errors import UserError
 from slam_uav.io.map_server import write_map
 from slam_uav.io.map_world import (
     SKIN_CELLS,
+    cover_rectangles,
     import_map_server,
     merge_rectangles,
     rectangle_walls,
@@ -49,6 +50,17 @@ def test_merged_rectangles_cover_the_mask_exactly_once():
         mask[10:20, 5:40] = True
         cover = _union(merge_rectangles(mask), mask.shape)
         assert np.array_equal(cover, mask.astype(np.int32))
+        crossing = _union(cover_rectangles(mask), mask.shape)  # may overlap, never spill
+        assert np.array_equal(crossing > 0, mask)
+
+
+def test_a_straight_wall_stays_one_box_through_its_junctions():
+    mask = np.zeros((60, 60), dtype=bool)
+    mask[:, 29:31] = True  # a vertical wall crossed by three horizontal ones
+    for r in (10, 30, 50):
+        mask[r : r + 2, :] = True
+    assert len(merge_rectangles(mask)) == 7
+    assert len(cover_rectangles(mask)) == 4
 
 
 def test_thick_and_square_rectangles_become_valid_walls():
@@ -101,8 +113,8 @@ def test_a_60_m_map_at_10_cm_stays_a_few_hundred_boxes():
             if k:
                 v[k : k + 2, j + 20 : j + 34] = 0
                 v[j + 20 : j + 34, k : k + 2] = 0
-    rects = merge_rectangles(skin(solid_cells(v)))
-    assert len(rects) < 600
+    rects = cover_rectangles(skin(solid_cells(v)))
+    assert len(rects) < 400
 
 
 def test_no_free_space(tmp_path):
