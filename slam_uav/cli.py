@@ -80,14 +80,21 @@ def _describe_world(world: str, write_spec: Path | None) -> None:
     from slam_uav.eval.truth_map import free_area_m2
     from slam_uav.io.world_source import resolve_world, world_kind
     from slam_uav.io.world_source import write_spec as write
+    from slam_uav.sim.world_completion import PASSAGE_CLEARANCE_M, navigable_space
 
     kind = world_kind(world)
     spec = resolve_world(world)
+    nav = navigable_space(spec.solids())
     table = Table(title=f"world {spec.name}", show_header=False)
     rows = [
         ("source", f"{kind}: {world}"),
         ("description", spec.description),
         ("free area m²", f"{free_area_m2(spec):.1f}"),
+        (
+            f"free space with {PASSAGE_CLEARANCE_M:g} m clearance",
+            f"{nav.region.sum() * nav.resolution_m**2:.1f} m² in the largest of "
+            f"{nav.components} pieces",
+        ),
         ("walls (bodies)", f"{len(spec.walls)} ({len(spec.wall_boxes())} boxes)"),
         ("obstacles", str(len(spec.obstacles))),
         ("anchors", str(len(spec.anchors))),
