@@ -136,3 +136,10 @@ def test_truncated_pgm(tmp_path):
     with pytest.raises(UserError, match="cannot be read") as excinfo:
         import_map_server(path)
     assert "\n" not in str(excinfo.value)
+
+
+def test_free_space_too_tight_for_the_starts(tmp_path):
+    values = np.full((30, 30), 100, dtype=np.int8)
+    values[10:20, 10:20] = 0  # 1 m x 1 m of free floor: no start is 0.6 m from every wall
+    with pytest.raises(UserError, match="no room for 10 start poses"):
+        import_map_server(_write(tmp_path, values))
