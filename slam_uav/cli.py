@@ -29,9 +29,33 @@ console = Console(stderr=True)
 out_console = Console()
 
 
-@app.command("worlds")
-def worlds_cmd() -> None:
-    """List the bundled worlds: free area, obstacles, anchors, start poses."""
+worlds_app = typer.Typer(
+    help="List the bundled worlds, describe any world (name or file), generate floor plans."
+)
+app.add_typer(worlds_app, name="worlds")
+
+
+@worlds_app.callback(invoke_without_command=True)
+def worlds_cmd(
+    ctx: typer.Context,
+    describe: Annotated[
+        str | None,
+        typer.Option(
+            help="describe this world: a name, world spec YAML, HouseExpo JSON or map_server YAML"
+        ),
+    ] = None,
+    write_spec: Annotated[
+        Path | None, typer.Option(help="with --describe: write the world's spec YAML here")
+    ] = None,
+) -> None:
+    """List the bundled worlds (free area, obstacles, anchors, start poses), or --describe one."""
+    if ctx.invoked_subcommand is not None:
+        return
+    if write_spec is not None and describe is None:
+        raise UserError("--write-spec needs --describe WORLD")
+    if describe is not None:
+        _describe_world(describe, write_spec)
+        return
     from slam_uav.eval.truth_map import free_area_m2
     from slam_uav.sim.world_spec import list_world_names, load_world_spec
 
@@ -49,6 +73,64 @@ def worlds_cmd() -> None:
             f"{spec.tour_length_m():.0f}",
         )
     out_console.print(table)
+
+
+def _describe_world(world: str, write_spec: Path | None) -> None:
+    """Print what ``world`` was built into; write its spec YAML to ``write_spec`` if given."""
+    from slam_uav.eval.truth_map import free_area_m2
+    from slam_uav.io.world_source import resolve_world, world_kind
+    from slam_uav.io.world_source import write_spec as write
+    from slam_uav.sim.world_completion import PASSAGE_CLEARANCE_M, navigable_space
+
+    kind = world_kind(world)
+    spec = resolve_world(world)
+    nav = navigable_space(spec.solids())
+    table = Table(title=f"world {spec.name}", show_header=False)
+    rows = [
+        ("source", f"{kind}: {world}"),
+        ("description", spec.description),
+        ("free area m²", f"{free_area_m2(spec):.1f}"),
+        (
+            f"free space with {PASSAGE_CLEARANCE_M:g} m clearance",
+            f"{nav.region.sum() * nav.resolution_m**2:.1f} m² in the largest of "
+            f"{nav.components} pieces",
+        ),
+        ("walls (bodies)", f"{len(spec.walls)} ({len(spec.wall_boxes())} boxes)"),
+        ("obstacles", str(len(spec.obstacles))),
+        ("anchors", str(len(spec.anchors))),
+        ("starts", " ".join(f"({s.x:g}, {s.y:g}, {s.yaw_deg:g}°)" for s in spec.starts)),
+        ("tour m", f"{spec.tour_length_m():.0f}" if spec.tour else "none"),
+        ("urdf", str(spec.urdf_file)),
+    ]
+    for key, value in rows:
+        table.add_row(key, value)
+    out_console.print(table)
+    if write_spec is not None:
+        written = write(spec, write_spec)
+        out_console.print(f"wrote {write_spec} (world '{written.name}', loads with --world)")
+
+
+@worlds_app.command("generate")
+def worlds_generate_cmd(
+    out: Annotated[Path, typer.Option(help="spec YAML to write (its stem names the world)")],
+    seed: Annotated[int, typer.Option(help="random seed; the same seed gives the same plan")] = 0,
+    area: Annotated[float, typer.Option(help="building footprint, m²")] = 120.0,
+    obstacles: Annotated[int, typer.Option(help="free-standing obstacles")] = 4,
+) -> None:
+    """A procedural multi-room floor plan (rooms, doors, corridors, islands, obstacles)."""
+    from slam_uav.io.world_source import write_spec
+    from slam_uav.sim.floorplan import generate_floor_plan
+
+    spec = generate_floor_plan(seed, area, obstacles, name=_world_name_of(out))
+    write_spec(spec, out)
+    out_console.print(f"wrote {out}: {spec.description}, {len(spec.anchors)} anchors")
+
+
+def _world_name_of(path: Path) -> str:
+    from slam_uav.io.world_source import check_spec_path
+
+    check_spec_path(path)
+    return path.stem
 
 
 @app.command("run")
@@ -143,6 +225,10 @@ def _int_list(text: str, what: str) -> list[int]:
 
 
 EXECUTOR_HELP = "where runs execute: local (process pool) or ray (a Ray cluster)"
+WORLDS_HELP = (
+    "comma-separated worlds: names, world spec / map_server .yaml or HouseExpo .json paths, "
+    "and generated:N[:SEED] (N generated floor plans, written into OUT/worlds)"
+)
 # options shared by the bench commands
 JobsOption = Annotated[int, typer.Option(help="worker processes / Ray CPUs [cores]")]
 SetEveryRunOption = Annotated[
@@ -216,7 +302,7 @@ def _stored_sweep(
 
 @bench_app.command("slam")
 def bench_slam_cmd(
-    worlds: Annotated[str, typer.Option(help="comma-separated world names")] = "map1,map2",
+    worlds: Annotated[str, typer.Option(help=WORLDS_HELP)] = "map1,map2",
     seeds: Annotated[str, typer.Option(help="comma-separated seeds")] = "0,1,2",
     jobs: JobsOption = 0,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("runs/bench-slam"),
@@ -229,16 +315,22 @@ def bench_slam_cmd(
     from slam_uav.bench.report import slam_report
     from slam_uav.bench.store import RunSpec
     from slam_uav.eval.slam_bench import VARIANTS
+    from slam_uav.io.world_source import materialize_world_list, parse_world_list, resolve_world
     from slam_uav.mission import prepare_output_dir
-    from slam_uav.sim.world_spec import load_world_spec
 
-    world_list = [w.strip() for w in worlds.split(",") if w.strip()]
-    for w in world_list:
-        load_world_spec(w)
+    entries = parse_world_list(worlds)
+    for w in entries:
+        if isinstance(w, str):
+            resolve_world(w).check_tour()  # the SLAM benchmark flies the scripted tour
+        else:
+            raise UserError(
+                "bench slam flies the worlds' scripted tours: generated worlds have none"
+            )
     seed_list = _int_list(seeds, "--seeds")
     overrides = tuple(set_ or [])
     load_config(None, list(overrides))  # validate before spawning anything
     prepare_output_dir(out)
+    world_list = materialize_world_list(entries, out)
     specs = [
         RunSpec("slam", w, v, 0, sd, overrides)
         for w in world_list
@@ -273,7 +365,7 @@ def _start_list(text: str) -> list[int]:
 
 @bench_app.command("nav")
 def bench_nav_cmd(
-    worlds: Annotated[str, typer.Option(help="comma-separated world names")] = "map1,map2",
+    worlds: Annotated[str, typer.Option(help=WORLDS_HELP)] = "map1,map2",
     navs: Annotated[
         str, typer.Option(help="comma-separated algorithms: target, wall, explore")
     ] = "target,wall,explore",
@@ -289,11 +381,12 @@ def bench_nav_cmd(
     """Navigation: worlds x algorithms x start positions x seeds, as in the paper's Tables 1-2."""
     from slam_uav.bench.report import nav_report
     from slam_uav.bench.store import RunSpec
+    from slam_uav.io.world_source import materialize_world_list, parse_world_list, resolve_world
     from slam_uav.mission import PLANNERS, prepare_output_dir
-    from slam_uav.sim.world_spec import load_world_spec
+    from slam_uav.sim.world_spec import START_COUNT
 
-    world_list = [w.strip() for w in worlds.split(",") if w.strip()]
-    specs_by_world = {w: load_world_spec(w) for w in world_list}
+    entries = parse_world_list(worlds)
+    specs_by_world = {w: resolve_world(w) for w in entries if isinstance(w, str)}
     nav_list = [n.strip() for n in navs.split(",") if n.strip()]
     for n in nav_list:
         if n not in PLANNERS:
@@ -302,12 +395,17 @@ def bench_nav_cmd(
     for spec in specs_by_world.values():
         for st in start_list:
             spec.check_start(st)
+    if len(specs_by_world) < len(entries):  # generated worlds have START_COUNT starts
+        for st in start_list:
+            if not 0 <= st < START_COUNT:
+                raise UserError(f"start {st} out of range: generated worlds have starts 0..9")
     seed_list = _int_list(seeds, "--seeds")
     overrides = tuple(set_ or [])
     load_config(None, list(overrides))  # validate before spawning anything
-    if not (world_list and nav_list and start_list and seed_list):
+    if not (entries and nav_list and start_list and seed_list):
         raise UserError("nothing to run: worlds, algorithms, starts and seeds must be non-empty")
     prepare_output_dir(out)
+    world_list = materialize_world_list(entries, out)
     specs = [
         RunSpec("nav", w, n, st, sd, overrides)
         for w in world_list
