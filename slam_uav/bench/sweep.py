@@ -101,7 +101,8 @@ def run_sweep(
     report.corrupt = len(store.corrupt)
 
     def finished(spec: RunSpec, result: dict[str, Any] | None, error: str | None) -> None:
-        if result is not None and "code" in result and result["code"] != code:
+        # the package sources decide; the commit's "+dirty" also flips on a README edit
+        if result is not None and "code" in result and _same_code(result["code"], code) is False:
             result, error = None, f"the worker ran other code: {result['code']} (driver {code})"
         status = "ok" if error is None else "failed"
         store.save(keys[spec], spec, status, result, error)
@@ -210,3 +211,9 @@ def _run_ray(fn, specs, jobs, address, finished) -> int:
         else:
             finished(spec, result, None)
     return lost
+
+
+def _same_code(a: dict[str, Any], b: dict[str, Any]) -> bool:
+    """Whether two :func:`~slam_uav.bench.store.code_version` records describe the same
+    package sources (version and source hash; the git commit string is informational)."""
+    return a.get("version") == b.get("version") and a.get("source_sha256") == b.get("source_sha256")
