@@ -87,18 +87,25 @@ class PlanningGrid:
         if 0 <= r < n_rows and 0 <= c < n_cols and self.flyable[r, c]:
             return r, c
         reach = max(1, math.ceil(radius_m / self.resolution_m))
-        r0, r1 = max(r - reach, 0), min(r + reach + 1, n_rows)
-        c0, c1 = max(c - reach, 0), min(c + reach + 1, n_cols)
-        if r0 >= r1 or c0 >= c1:
-            return None
-        rows, cols = np.nonzero(self.flyable[r0:r1, c0:c1])
+        rows, cols = self._flyable_near(r, c, reach)
         if len(rows) == 0:
             return None
-        d2 = (rows + r0 - r) ** 2 + (cols + c0 - c) ** 2
+        d2 = (rows - r) ** 2 + (cols - c) ** 2
         k = int(np.argmin(d2))
         if d2[k] > reach * reach:
             return None
-        return int(rows[k] + r0), int(cols[k] + c0)
+        return int(rows[k]), int(cols[k])
+
+    def _flyable_near(self, r: int, c: int, reach: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(rows, cols)`` of the flyable cells within ``reach`` cells (square window) of
+        cell ``(r, c)``, clipped to the lattice."""
+        n_rows, n_cols = self.shape
+        r0, r1 = max(r - reach, 0), min(r + reach + 1, n_rows)
+        c0, c1 = max(c - reach, 0), min(c + reach + 1, n_cols)
+        if r0 >= r1 or c0 >= c1:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        rows, cols = np.nonzero(self.flyable[r0:r1, c0:c1])
+        return rows + r0, cols + c0
 
     def reachable_from(self, here_xy: np.ndarray, targets_xy: np.ndarray) -> np.ndarray:
         """Which ``targets_xy`` (N, 2) lie in the 4-connected flyable region of ``here_xy``
@@ -127,16 +134,9 @@ class PlanningGrid:
         them crosses no occupied cell (the nearest cell through a wall is no place to look
         from)."""
         r, c = (int(v[0]) for v in self.cell_of(np.asarray(point_xy, dtype=float)[None, :2]))
-        reach = max(1, math.ceil(radius_m / self.resolution_m))
-        n_rows, n_cols = self.shape
-        r0, r1 = max(r - reach, 0), min(r + reach + 1, n_rows)
-        c0, c1 = max(c - reach, 0), min(c + reach + 1, n_cols)
-        if r0 >= r1 or c0 >= c1:
-            return None
-        rows, cols = np.nonzero(self.flyable[r0:r1, c0:c1])
+        rows, cols = self._flyable_near(r, c, max(1, math.ceil(radius_m / self.resolution_m)))
         if len(rows) == 0:
             return None
-        rows, cols = rows + r0, cols + c0
         centres = self.centre_of(rows, cols)
         centres = centres[self.reachable_from(here_xy, centres)]
         if len(centres) == 0:
