@@ -17,6 +17,8 @@ from typing import Any
 import numpy as np
 
 NAV_LABELS = {"target": "target-based", "wall": "wall following", "explore": "exploration"}
+NAV_ORDER = tuple(NAV_LABELS)
+"""Algorithms in table order."""
 
 PAPER: dict[tuple[str, str], dict[str, float]] = {
     ("map1", "explore"): {"d": 38.0, "d_sd": 7.8, "t": 253.0, "t_sd": 52.0},
@@ -96,7 +98,7 @@ def table_markdown(rows: list[dict[str, Any]], commit: str | None) -> str:
             " final coverage | collisions | stops | ATE m | how runs ended |\n"
             "|---|---|---|---|---|---|---|---|---|---|---|\n"
         )
-        for nav in ("target", "wall", "explore"):
+        for nav in NAV_ORDER:
             nr = [r for r in wr if r["nav"] == nav]
             if not nr:
                 continue
@@ -152,7 +154,7 @@ def summary_markdown(rows: list[dict[str, Any]]) -> str:
         "| algorithm | worlds | runs | completed | runs with collisions | collisions |"
         " distance m | time s | final coverage |\n|---|---|---|---|---|---|---|---|---|\n"
     )
-    for nav in ("target", "wall", "explore"):
+    for nav in NAV_ORDER:
         nr = [r for r in rows if r["nav"] == nav]
         if not nr:
             continue

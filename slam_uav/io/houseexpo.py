@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from slam_uav.errors import UserError
+from slam_uav.io.text_file import read_user_text
 from slam_uav.sim.world_completion import complete_world
 from slam_uav.sim.world_spec import Wall, WorldSpec
 
@@ -36,12 +37,7 @@ _DUPLICATE_M = 1e-9
 
 def read_contour(path: Path) -> tuple[np.ndarray, str]:
     """The closed contour ``(N, 2)`` (m, consecutive repeats dropped) and the plan's id."""
-    try:
-        text = Path(path).read_text()
-    except OSError as exc:
-        raise UserError(f"cannot read HouseExpo plan {path}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise UserError(f"HouseExpo plan {path} is not a text JSON file") from None
+    text = read_user_text(path, "HouseExpo plan", "JSON")
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:

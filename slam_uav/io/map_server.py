@@ -26,6 +26,7 @@ from PIL import Image, UnidentifiedImageError
 
 from slam_uav.errors import UserError
 from slam_uav.io.atomic import atomic_write_bytes, atomic_write_text
+from slam_uav.io.text_file import read_user_text
 
 UNKNOWN_PIXEL = 205
 OCCUPIED_THRESH = 0.65
@@ -144,12 +145,7 @@ def read_map_yaml(path: str | os.PathLike[str]) -> dict[str, Any]:
 
 
 def _read_yaml(path: Path) -> dict[str, Any]:
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise UserError(f"cannot read map file {path}: {exc.strerror or exc}") from None
-    except UnicodeDecodeError:
-        raise UserError(f"map file {path} is not a text YAML file") from None
+    text = read_user_text(path, "map file", "YAML")
     try:
         meta = yaml.safe_load(text)
     except yaml.YAMLError as exc:
