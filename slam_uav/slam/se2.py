@@ -4,6 +4,10 @@ A pose ``a = (x, y, yaw)`` (m, m, rad) is the transform from its own frame to th
 expressed in: a point ``p`` given in frame ``a`` is ``R(yaw) p + (x, y)`` in the parent frame.
 Every function takes arrays of shape ``(3,)`` or ``(..., 3)`` and broadcasts over the leading
 axes; yaw results are wrapped to ``[-pi, pi)``.
+
+Single poses take a fast path (the estimator composes tens of thousands of them per mission)
+that performs exactly the same floating-point operations as the broadcasting one, on numpy
+scalars instead of 0-d arrays, so both paths give bit-identical results.
 """
 
 from __future__ import annotations
@@ -11,16 +15,31 @@ from __future__ import annotations
 import numpy as np
 
 
+_TWO_PI = 2.0 * np.pi
+
+
 def wrap_angle(angle_rad: np.ndarray | float) -> np.ndarray | float:
     """Wrap angles to ``[-pi, pi)``, rad (scalar in, scalar out)."""
-    wrapped = np.mod(np.asarray(angle_rad) + np.pi, 2.0 * np.pi) - np.pi
+    if isinstance(angle_rad, float):  # also numpy float64 scalars
+        return float(np.mod(angle_rad + np.pi, _TWO_PI) - np.pi)
+    wrapped = np.mod(np.asarray(angle_rad) + np.pi, _TWO_PI) - np.pi
     return float(wrapped) if np.ndim(wrapped) == 0 else wrapped
+
+
+def _pose(a) -> np.ndarray:
+    return a if type(a) is np.ndarray and a.dtype == np.float64 else np.asarray(a, dtype=float)
 
 
 def compose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``a ∘ b``: pose ``b`` (given in frame ``a``) expressed in ``a``'s parent frame."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
+    a, b = _pose(a), _pose(b)
+    if a.shape == (3,) and b.shape == (3,):
+        ax, ay, ayaw = a
+        bx, by, byaw = b
+        c, s = np.cos(ayaw), np.sin(ayaw)
+        x = ax + c * bx - s * by
+        y = ay + s * bx + c * by
+        return np.array((x, y, wrap_angle(ayaw + byaw)))
     c, s = np.cos(a[..., 2]), np.sin(a[..., 2])
     x = a[..., 0] + c * b[..., 0] - s * b[..., 1]
     y = a[..., 1] + s * b[..., 0] + c * b[..., 1]
@@ -29,7 +48,11 @@ def compose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def inverse(a: np.ndarray) -> np.ndarray:
     """``a⁻¹``: the parent frame expressed in frame ``a``."""
-    a = np.asarray(a, dtype=float)
+    a = _pose(a)
+    if a.shape == (3,):
+        ax, ay, ayaw = a
+        c, s = np.cos(ayaw), np.sin(ayaw)
+        return np.array((-c * ax - s * ay, s * ax - c * ay, wrap_angle(-ayaw)))
     c, s = np.cos(a[..., 2]), np.sin(a[..., 2])
     x = -c * a[..., 0] - s * a[..., 1]
     y = s * a[..., 0] - c * a[..., 1]
@@ -41,8 +64,13 @@ def between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
     This is the relative motion from ``a`` to ``b`` as an odometry factor measures it.
     """
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
+    a, b = _pose(a), _pose(b)
+    if a.shape == (3,) and b.shape == (3,):
+        ax, ay, ayaw = a
+        bx, by, byaw = b
+        c, s = np.cos(ayaw), np.sin(ayaw)
+        dx, dy = bx - ax, by - ay
+        return np.array((c * dx + s * dy, -s * dx + c * dy, wrap_angle(byaw - ayaw)))
     c, s = np.cos(a[..., 2]), np.sin(a[..., 2])
     dx = b[..., 0] - a[..., 0]
     dy = b[..., 1] - a[..., 1]
