@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import numpy as np
 
-
 _TWO_PI = 2.0 * np.pi
 
 
