@@ -43,7 +43,7 @@ from slam_uav.slam.initializer import align_odometry_to_anchors
 from slam_uav.slam.loop_closure import ScanStore, find_candidates, register_scans
 from slam_uav.slam.mapping import MapBuilder
 from slam_uav.slam.motion_filter import PlanarMotionFilter, rotate_xy
-from slam_uav.slam.nlos import blocked_by_grid, blocked_by_scan
+from slam_uav.slam.nlos import bearing_sigma, blocked_by_grid, blocked_by_scan
 from slam_uav.slam.odometry import KeyframeSelector, ScanOdometry
 from slam_uav.slam.scan_filter import level_scan
 from slam_uav.slam.trilateration import trilaterate
@@ -310,6 +310,7 @@ class Estimator:
         sigma = math.hypot(self.cfg.slam.graph.range_sigma_m, self._position_sigma())
         keep: list[_PendingRange] = []
         guesses = {k: self.graph.pose(k) for k in {prev, newest}}
+        sigmas = self._pose_sigmas()
         for r in self._pending:
             if r.t > t_new:
                 keep.append(r)
@@ -319,7 +320,7 @@ class Estimator:
             k = prev if abs(r.t - self._kf_t[prev]) < abs(r.t - t_new) else newest
             lever = self._tag_xy_in(k, r.odom)
             body = se2.compose(guesses[k], se2.between(self._kf_odom[k], r.odom))
-            if self._seen_blocked(r, body):
+            if self._seen_blocked(r, body, sigmas):
                 self.ranges_nlos += 1
                 continue
             if gate > 0:
@@ -333,18 +334,32 @@ class Estimator:
             self.graph.add_range(k, r.anchor_id, r.range_m, r.tag_height_m, lever)
         self._pending = keep
 
-    def _seen_blocked(self, r: _PendingRange, body_world: np.ndarray) -> bool:
+    def _seen_blocked(
+        self, r: _PendingRange, body_world: np.ndarray, sigmas: tuple[float, float]
+    ) -> bool:
         """Whether the LIDAR scan, or in its blind zone the map, shows a wall between the
-        vehicle (at ``body_world``) and the anchor."""
+        vehicle (at ``body_world``) and the anchor; ``sigmas`` = (yaw rad, position m) of
+        ``body_world``, which widen the scan window (:func:`blocked_by_scan`)."""
         a = self.anchors[r.anchor_id]
         d = a[:2] - body_world[:2]
         verdict = None
         if r.scan is not None:
             bearing = math.atan2(d[1], d[0]) - body_world[2]
-            verdict = blocked_by_scan(r.scan, bearing, math.hypot(d[0], d[1]))
+            distance = math.hypot(d[0], d[1])
+            spread = bearing_sigma(sigmas[0], sigmas[1], distance)
+            verdict = blocked_by_scan(r.scan, bearing, distance, spread)
         if verdict is None and self.initialised:
             verdict = blocked_by_grid(self.grid, body_world[:2], a[:2])
         return bool(verdict)
+
+    def _pose_sigmas(self) -> tuple[float, float]:
+        """(yaw rad, horizontal position m) sigmas of the current estimate: the graph's last
+        marginal, or the initial alignment's until there is one."""
+        cov = self._cov_cache[1]
+        if not np.all(np.isfinite(cov)):
+            yaw = self.init_yaw_sigma_rad if math.isfinite(self.init_yaw_sigma_rad) else 0.0
+            return yaw, self._init_sigma_m
+        return float(np.sqrt(max(cov[2, 2], 0.0))), self._position_sigma()
 
     def _position_sigma(self) -> float:
         """Current horizontal position sigma (largest eigenvalue), m; from the last marginal."""
@@ -380,8 +395,9 @@ class Estimator:
         odom_at_range = np.array([x[6] for x in used])
         for _ in range(2):
             world = se2.compose(fit.transform, odom_at_range)
+            sigmas = _fit_sigmas(fit)
             los = np.array(
-                [not self._seen_blocked(x[5], w) for x, w in zip(used, world, strict=True)]
+                [not self._seen_blocked(x[5], w, sigmas) for x, w in zip(used, world, strict=True)]
             )
             if los.sum() < INIT_MIN_RANGES // 2:
                 break
@@ -425,9 +441,10 @@ class Estimator:
             self.mapper.note_keyframe(i, pose)
         gate = self.cfg.slam.range_gate_sigmas
         sigma = math.hypot(self.cfg.slam.graph.range_sigma_m, self._init_sigma_m)
+        sigmas = _fit_sigmas(fit)
         for t, _, anchor, rng, h, pending, odom in self._init_ranges:
             k = min(indices, key=lambda i: abs(self._kf_t[i] - t))
-            if self._seen_blocked(pending, se2.compose(self.odom_to_world, odom)):
+            if self._seen_blocked(pending, se2.compose(self.odom_to_world, odom), sigmas):
                 self.ranges_nlos += 1
                 continue
             lever = self._tag_xy_in(k, odom)
@@ -563,3 +580,10 @@ class Estimator:
     @property
     def grid(self):
         return self.mapper.grid
+
+
+def _fit_sigmas(fit) -> tuple[float, float]:
+    """(yaw rad, horizontal position m) sigmas of an initial alignment."""
+    cov = fit.covariance
+    yaw = float(np.sqrt(max(cov[2, 2], 0.0)))
+    return yaw, float(np.sqrt(max(np.linalg.eigvalsh(cov[:2, :2]).max(), 0.0)))

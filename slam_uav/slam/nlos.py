@@ -3,9 +3,15 @@
 A range to an anchor that the LIDAR sees a wall in front of cannot be line of sight: the radio
 path goes through that wall, so the range reads long (0.2–1.5 m here, metres in real
 buildings). Given the estimated bearing of the anchor in the body frame and its horizontal
-distance, the scan beams within a small angular window around that bearing tell: a return
-clearly shorter than the anchor's distance means blocked. Bearings in the scanner's blind zone
-(behind the vehicle) give no verdict.
+distance, the scan beams within an angular window around that bearing tell: the anchor is
+blocked when *every* beam in the window returns clearly short of it. The window is where the
+anchor may be given the bearing's uncertainty (``WINDOW_RAD`` plus three sigmas of the
+estimate's heading and of its position seen from the anchor's distance). "Any beam short" would
+be wrong twice: an anchor on the wall the vehicle flies along is seen at a grazing angle, where
+the beams a degree or two nearer the wall hit it well before the anchor (every corridor anchor
+came out blocked that way), and with a heading a few degrees off the window slides onto the
+wall next to a doorway. Bearings in the scanner's blind zone (behind the vehicle) give no
+verdict.
 
 The scanner's blind zone is covered by the estimated occupancy grid: a segment from the vehicle
 to just short of the anchor that crosses an occupied cell is blocked too.
@@ -23,24 +29,36 @@ from slam_uav.grid import OccupancyGrid
 from slam_uav.types import LidarScan
 
 WINDOW_RAD = math.radians(2.0)
-"""Half width of the beam window around the anchor's bearing (covers heading uncertainty)."""
+"""Half width of the beam window around the anchor's bearing when the bearing is certain."""
+MAX_WINDOW_RAD = math.radians(30.0)
+"""The window never grows past this half width (a lost heading makes every verdict 'clear')."""
 MARGIN_M = 0.4
 """A return must be this much shorter than the anchor to count as a blocker (the anchor sits
 0.05 m off its own wall, which the scanner sees right behind it)."""
 
 
-def blocked_by_scan(scan: LidarScan, bearing_rad: float, distance_m: float) -> bool | None:
+def blocked_by_scan(
+    scan: LidarScan, bearing_rad: float, distance_m: float, bearing_sigma_rad: float = 0.0
+) -> bool | None:
     """True if the scan shows an obstacle between the sensor and a point at ``bearing_rad``,
-    ``distance_m`` (horizontal); False if it shows free space up to it; None when the bearing
-    is outside the field of view."""
+    ``distance_m`` (horizontal) wherever within ``bearing_sigma_rad`` (1 sigma) of that
+    bearing it is; False if it shows free space up to it at some bearing in that window; None
+    when the window leaves the field of view."""
     n = scan.ranges_m.size
+    half = min(WINDOW_RAD + 3.0 * max(bearing_sigma_rad, 0.0), MAX_WINDOW_RAD)
     rel = (bearing_rad - scan.angle_min_rad) % (2 * math.pi)  # from the first beam, [0, 2 pi)
-    lo = int(math.floor((rel - WINDOW_RAD) / scan.angle_increment_rad))
-    hi = int(math.ceil((rel + WINDOW_RAD) / scan.angle_increment_rad))
+    lo = int(math.floor((rel - half) / scan.angle_increment_rad))
+    hi = int(math.ceil((rel + half) / scan.angle_increment_rad))
     if lo < 0 or hi >= n:
         return None
     window = scan.ranges_m[lo : hi + 1]
-    return bool(np.any(window < distance_m - MARGIN_M))
+    return bool(np.all(window < distance_m - MARGIN_M))
+
+
+def bearing_sigma(yaw_sigma_rad: float, position_sigma_m: float, distance_m: float) -> float:
+    """1-sigma uncertainty, rad, of the bearing to a known point ``distance_m`` away from a
+    vehicle whose heading and horizontal position have these sigmas (small-angle sum)."""
+    return yaw_sigma_rad + math.atan2(position_sigma_m, max(distance_m, 1e-6))
 
 
 def blocked_by_grid(

@@ -52,3 +52,35 @@ def test_long_reading_outliers_do_not_drag_it():
 def test_too_few_ranges_raise():
     with pytest.raises(ValueError):
         align_odometry_to_anchors(np.zeros((3, 2)), np.ones(3), ANCHORS[:3], np.ones(3), 0.1)
+
+
+def corridor(truth_transform, seed=0):
+    """An 8 m straight flight down a corridor: 2 of 12 anchors in line of sight, the rest read
+    through walls with a bias that persists per anchor (the same wall stays in the way)."""
+    rng = np.random.default_rng(seed)
+    anchors = np.column_stack(
+        (rng.uniform(-5.0, 20.0, 12), rng.uniform(-8.0, 8.0, 12), rng.uniform(0.8, 2.4, 12))
+    )
+    los_anchor = np.zeros(12, dtype=bool)
+    los_anchor[:2] = True
+    bias = np.where(los_anchor, 0.0, rng.uniform(0.2, 1.5, 12))
+    n = 900
+    path = np.column_stack((np.linspace(0.0, 8.0, n), np.zeros(n)))
+    idx = rng.integers(0, 12, n)
+    world = se2.transform_points(truth_transform, path)
+    tag_z = np.full(n, 1.05)
+    true_r = np.linalg.norm(np.column_stack((world, tag_z)) - anchors[idx], axis=1)
+    r = true_r + bias[idx] + rng.normal(0.0, 0.1, n) + rng.uniform(0.0, 0.3, n) * (bias[idx] > 0)
+    return path, tag_z, anchors[idx], r
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_mostly_nlos_straight_path_keeps_the_heading(seed):
+    """Measured in map2's corridor: 83-88 % of the buffered ranges NLOS. A symmetric robust fit
+    settles where the long readings pull it (degrees off); the one-sided first pass fits the
+    lower envelope, which the line-of-sight ranges define."""
+    truth = np.array([1.5, 0.0, 0.05])
+    path, z, anchors, r = corridor(truth, seed)
+    fit = align_odometry_to_anchors(path, z, anchors, r, 0.1)
+    assert abs(se2.wrap_angle(fit.transform[2] - truth[2])) < np.radians(1.5)
+    assert np.hypot(*(fit.transform[:2] - truth[:2])) < 0.3
