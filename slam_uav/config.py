@@ -333,6 +333,14 @@ class WallConfig(Section):
     circuit_min_path_m: float = Field(
         20.0, gt=0.0, le=1000.0, description="path flown before a circuit can close"
     )
+    island_escapes: int = Field(
+        3,
+        ge=0,
+        le=100,
+        description="circuits closed round an island (the wall side inside the loop) after "
+        "which the follower turns away and seeks a new wall; 0: the pure rule, any closed "
+        "circuit ends the run",
+    )
 
 
 class ExploreConfig(Section):

@@ -33,6 +33,15 @@ Every 90-degree turn is a stop (the paper counts wall following's stops at corne
 algorithm keeps no map; it ends itself (``done``, reason ``"circuit_closed"``) when it comes
 back within ``circuit_return_m`` of where it first took up a wall, after at least
 ``circuit_min_path_m`` of path: from there it would only repeat itself.
+
+* **Island** (our extension; ``island_escapes = 0`` gives the pure rule): the heading turned
+  over a closed circuit tells what was circled. Keeping the wall on the right, the inside of
+  a room or building is gone round counter-clockwise (+360 degrees), a free-standing
+  obstacle (a person, a cube, a wall piece) clockwise (-360 degrees), because the obstacle is
+  inside the loop. The rule circles an island forever (the paper: it fails with "multiple
+  continuous walls"; in map2 it took up a cube or a standing person from 6 of 10 starts), so
+  after an island circuit the follower turns 90 degrees away from it and seeks a new wall
+  (at most ``island_escapes`` times); only a circuit round the outside of its wall ends it.
 """
 
 from __future__ import annotations
@@ -164,6 +173,9 @@ class WallFollower:
         self._left_start = False
         self._stall_ref: tuple[float, np.ndarray] | None = None
         self.unstuck = 0
+        self._winding = 0.0  # heading turned since the first wall contact, rad (CCW > 0)
+        self._last_yaw: float | None = None
+        self.escapes = 0  # islands left
 
     def step(self, inp: NavInput) -> VelocityCommand:
         cfg = self.cfg
@@ -171,9 +183,13 @@ class WallFollower:
         if self._last_xy is not None:
             self._path_m += float(np.hypot(*(here - self._last_xy)))
         self._last_xy = here
+        if self._last_yaw is not None:
+            self._winding += wrap_angle(inp.pose.yaw - self._last_yaw)
+        self._last_yaw = inp.pose.yaw
         if self.done or inp.scan is None:
             return self._command(0.0, 0.0, 0.0, inp)
-        self._check_circuit(here)
+        if self._check_circuit(here):  # round an island: leave it
+            return self._start_turn(inp, -self.side, "seek")
         scan = inp.scan
         ahead = front_distance(scan)
         if self.mode == "turn":
@@ -215,6 +231,7 @@ class WallFollower:
         if self._first_contact is None:
             self._first_contact = here.copy()
             self._path_m = 0.0
+            self._winding = 0.0
         if wall is None or perpendicular > cfg.lost_distance_m:
             door = find_door(scan, self.side, cfg.lost_distance_m)
             if door is not None:  # an opening with a far side: go through its middle
@@ -282,18 +299,28 @@ class WallFollower:
         self._yaw_goal = wrap_angle(inp.pose.yaw + direction * math.pi / 2)
         return self._command(0.0, 0.0, 0.0, inp)
 
-    def _check_circuit(self, here: np.ndarray) -> None:
+    def _check_circuit(self, here: np.ndarray) -> bool:
+        """End the run on a closed circuit; True when the circuit went round an island and
+        the follower should leave it instead (see the module docstring)."""
         if self._first_contact is None:
-            return
+            return False
         d = float(np.hypot(*(here - self._first_contact)))
         if d > 2.0 * self.cfg.circuit_return_m:
             self._left_start = True
-        if (
+        if not (
             self._left_start
             and self._path_m >= self.cfg.circuit_min_path_m
             and d < self.cfg.circuit_return_m
         ):
-            self.done, self.done_reason = True, "circuit_closed"
+            return False
+        # the wall side inside the loop: turned -360 deg keeping it on the right (side -1)
+        island = self.side * self._winding > math.pi
+        if island and self.escapes < self.cfg.island_escapes:
+            self.escapes += 1
+            self._first_contact, self._left_start, self._door = None, False, None
+            return True
+        self.done, self.done_reason = True, "circuit_closed"
+        return False
 
     def _command(
         self, forward: float, lateral: float, rate: float, inp: NavInput
@@ -311,6 +338,8 @@ class WallFollower:
                 np.array([[c, -s], [s, c]]) @ self._door[1],
             )
         self._yaw_goal = wrap_angle(self._yaw_goal + float(t[2]))
+        if self._last_yaw is not None:  # the frame's turn is not the vehicle's
+            self._last_yaw = wrap_angle(self._last_yaw + float(t[2]))
         self._stall_ref = None
         for name in ("_advance_from", "_first_contact", "_last_xy"):
             p = getattr(self, name)

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from slam_uav.nav.base import ScanView
+from slam_uav.nav.base import ScanView, wrap_angle
 from slam_uav.nav.explore import avoidance_velocity, find_opening
 from slam_uav.nav.wall_follow import front_distance, side_wall
 from slam_uav.types import LidarScan
@@ -139,3 +139,51 @@ def test_wall_follower_held_in_place_turns_away_from_the_wall():
         t += 0.1
     assert follower.mode == "turn" and follower.unstuck == 1
     assert follower._yaw_goal == pytest.approx(math.pi / 2)
+
+
+def _fly_circuit(follower, turns: float, radius: float = 2.0, laps: int = 3) -> list[str]:
+    """Feed the follower poses on a circle (centre (0, radius) or (0, -radius)), its heading
+    along the path, with a wall 1 m to its right in every scan: ``turns`` +1 goes round
+    counter-clockwise (the inside of a room), -1 clockwise (round an island)."""
+    from slam_uav.grid import OccupancyGrid
+    from slam_uav.nav.base import NavInput
+    from slam_uav.types import Pose2
+
+    view = scan_of(wall_ranges(-math.pi / 2, 1.0))
+    grid = OccupancyGrid()
+    modes = []
+    n = 400
+    for k in range(laps * n + 1):
+        a = turns * 2 * math.pi * k / n
+        x, y = radius * math.sin(abs(a)), turns * radius * (1 - math.cos(a))
+        pose = Pose2(x, y, a)
+        follower.step(NavInput(0.1 * k, pose, np.eye(3), 1.0, view, grid))
+        modes.append(follower.mode)
+        if follower.done or follower.escapes:
+            break
+    return modes
+
+
+@pytest.mark.parametrize("escapes", [3, 0])
+def test_wall_follower_leaves_an_island_but_ends_round_a_room(escapes):
+    """Keeping the wall on the right, a clockwise circuit went round an island (the wall side
+    inside the loop): it turns 90 degrees left and seeks a new wall; a counter-clockwise one
+    went round the inside of the building: the run ends. island_escapes = 0: the pure rule."""
+    from slam_uav.config import WallConfig
+    from slam_uav.nav.wall_follow import WallFollower
+
+    cfg = WallConfig(island_escapes=escapes)
+    room = WallFollower(cfg, 1.0)
+    room.mode = "follow"
+    _fly_circuit(room, +1.0)
+    assert room.done and room.done_reason == "circuit_closed" and room.escapes == 0
+
+    island = WallFollower(cfg, 1.0)
+    island.mode = "follow"
+    modes = _fly_circuit(island, -1.0)
+    if escapes:
+        assert not island.done and island.escapes == 1
+        assert modes[-1] == "turn" and island._after_turn == "seek"
+        assert wrap_angle(island._yaw_goal - island._last_yaw) == pytest.approx(math.pi / 2)
+    else:
+        assert island.done and island.done_reason == "circuit_closed"
