@@ -41,7 +41,8 @@ back within ``circuit_return_m`` of where it first took up a wall, after at leas
   inside the loop. The rule circles an island forever (the paper: it fails with "multiple
   continuous walls"; in map2 it took up a cube or a standing person from 6 of 10 starts), so
   after an island circuit the follower turns 90 degrees away from it and seeks a new wall
-  (at most ``island_escapes`` times); only a circuit round the outside of its wall ends it.
+  (at most ``island_escapes`` times); a circuit round the inside of the building (+360
+  degrees) ends the run as before.
 """
 
 from __future__ import annotations
@@ -175,7 +176,7 @@ class WallFollower:
         self.unstuck = 0
         self._winding = 0.0  # heading turned since the first wall contact, rad (CCW > 0)
         self._last_yaw: float | None = None
-        self.escapes = 0  # islands left
+        self.escapes = 0  # island circuits turned away from
 
     def step(self, inp: NavInput) -> VelocityCommand:
         cfg = self.cfg
