@@ -98,10 +98,7 @@ def table_markdown(rows: list[dict[str, Any]], commit: str | None) -> str:
             " final coverage | collisions | stops | ATE m | how runs ended |\n"
             "|---|---|---|---|---|---|---|---|---|---|---|\n"
         )
-        for nav in NAV_ORDER:
-            nr = [r for r in wr if r["nav"] == nav]
-            if not nr:
-                continue
+        for nav, nr in _by_algorithm(wr):
             paper = PAPER.get((world, nav))
             pd = (
                 f"{paper['d']:g} ± {paper['d_sd']:g}"
@@ -136,6 +133,12 @@ def table_markdown(rows: list[dict[str, Any]], commit: str | None) -> str:
     return out.getvalue()
 
 
+def _by_algorithm(rows: list[dict[str, Any]]) -> list[tuple[str, list[dict[str, Any]]]]:
+    """The rows grouped by algorithm, in the tables' order (algorithms without rows left out)."""
+    groups = [(nav, [r for r in rows if r["nav"] == nav]) for nav in NAV_ORDER]
+    return [(nav, nr) for nav, nr in groups if nr]
+
+
 def _spread(values: list[float], digits: int = 0) -> str:
     vals = [float(v) for v in values if v is not None and np.isfinite(v)]
     if not vals:
@@ -154,10 +157,7 @@ def summary_markdown(rows: list[dict[str, Any]]) -> str:
         "| algorithm | worlds | runs | completed | runs with collisions | collisions |"
         " distance m | time s | final coverage |\n|---|---|---|---|---|---|---|---|---|\n"
     )
-    for nav in NAV_ORDER:
-        nr = [r for r in rows if r["nav"] == nav]
-        if not nr:
-            continue
+    for nav, nr in _by_algorithm(rows):
         done = sum(bool(r["completed"]) for r in nr)
         hit = sum(int(r["collisions"] or 0) > 0 for r in nr)
         out.write(

@@ -366,7 +366,7 @@ class Estimator:
         cov = self._cov_cache[1]
         if not np.all(np.isfinite(cov)):
             return self._init_sigma_m
-        return float(np.sqrt(max(np.linalg.eigvalsh(cov[:2, :2]).max(), 0.0)))
+        return _horizontal_sigma(cov)
 
     def _try_initialise(self, index: int, force: bool = False) -> None:
         """Solve the world alignment once the odometry has flown far enough (``force``: now,
@@ -404,15 +404,12 @@ class Estimator:
             fit = align_odometry_to_anchors(
                 tag_xy[los], heights[los], anchors[los], ranges[los], sigma
             )
-        yaw_sigma = float(np.sqrt(max(fit.covariance[2, 2], 0.0)))
+        yaw_sigma, position_sigma = _fit_sigmas(fit)
         if yaw_sigma > INIT_MAX_YAW_SIGMA_RAD and self._path_m < INIT_MAX_DISTANCE_M and not force:
             return  # heading not pinned down yet (straight path): keep flying on odometry
         self.init_yaw_sigma_rad = yaw_sigma
         self.odom_to_world = fit.transform
-        self._init_sigma_m = float(
-            np.sqrt(max(np.linalg.eigvalsh(fit.covariance[:2, :2]).max(), 0.0))
-        )
-        self._init_sigma_m = max(3.0 * self._init_sigma_m, 0.2)
+        self._init_sigma_m = max(3.0 * position_sigma, 0.2)
         self._seed_graph(fit)
 
     def _seed_graph(self, fit) -> None:
@@ -582,8 +579,12 @@ class Estimator:
         return self.mapper.grid
 
 
+def _horizontal_sigma(cov: np.ndarray) -> float:
+    """Horizontal position sigma (largest eigenvalue of the xy block), m, of a (3, 3) pose
+    covariance."""
+    return float(np.sqrt(max(np.linalg.eigvalsh(cov[:2, :2]).max(), 0.0)))
+
+
 def _fit_sigmas(fit) -> tuple[float, float]:
     """(yaw rad, horizontal position m) sigmas of an initial alignment."""
-    cov = fit.covariance
-    yaw = float(np.sqrt(max(cov[2, 2], 0.0)))
-    return yaw, float(np.sqrt(max(np.linalg.eigvalsh(cov[:2, :2]).max(), 0.0)))
+    return float(np.sqrt(max(fit.covariance[2, 2], 0.0))), _horizontal_sigma(fit.covariance)
