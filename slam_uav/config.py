@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import tomllib
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -23,6 +23,12 @@ class Section(BaseModel):
 class PhysicsConfig(Section):
     rate_hz: int = Field(240, ge=60, le=2000, description="physics step rate, Hz")
     gravity_mps2: float = Field(9.81, gt=0.0, le=20.0)
+    sensor_rays: Literal["mesh", "physics"] = Field(
+        "mesh",
+        description="where the ray-cast sensors test their rays: 'mesh' = a copy of the static "
+        "world as one triangle mesh in a second client (same geometry, ~2.5x cheaper "
+        "LIDAR casts), 'physics' = the physics client itself",
+    )
 
 
 class QuadrotorConfig(Section):

@@ -1,5 +1,10 @@
 """The stepping loop: one pybullet client with a world, the quadrotor and its sensors.
 
+The ray-cast sensors (LIDAR, UWB line of sight, sonar) test their rays in a
+:class:`~slam_uav.sim.ray_scene.RayScene` (the static world copied into one triangle mesh in
+a second client, ``physics.sensor_rays = "mesh"``, the default) or in the physics client
+itself (``"physics"``); both hold the same geometry, the mesh casts ~2.5x faster.
+
 :meth:`Simulator.step` applies the rotor forces, advances physics by one step and returns the
 sensor messages that fell due on that step (each sensor at its own rate on the one physics
 clock) together with the true state, which the mission hands only to evaluation and the
@@ -20,6 +25,7 @@ from slam_uav.sim.imu import Imu
 from slam_uav.sim.lidar import Lidar
 from slam_uav.sim.quadrotor import Quadrotor, quat_to_matrix
 from slam_uav.sim.rate import RateTimer
+from slam_uav.sim.ray_scene import RayScene
 from slam_uav.sim.sonar import Sonar
 from slam_uav.sim.uwb import UwbRadio
 from slam_uav.sim.world import load_world
@@ -53,10 +59,11 @@ class Simulator:
         self.cfg = cfg
         self.dt = 1.0 / cfg.physics.rate_hz
         self.client = p.connect(p.DIRECT)
+        self.ray_scene: RayScene | None = None
         try:
             self._setup(start_index, seed)
         except BaseException:
-            p.disconnect(self.client)
+            self.close()
             raise
 
     def _setup(self, start_index: int, seed: int) -> None:
@@ -87,19 +94,22 @@ class Simulator:
             p.getQuaternionFromEuler((0, 0, yaw)),
             physicsClientId=cid,
         )
+        if cfg.physics.sensor_rays == "mesh":
+            self.ray_scene = RayScene(cid, [self.world.body_id])
+        ray_cid = cid if self.ray_scene is None else self.ray_scene.client
         rng = np.random.default_rng(seed)
         lidar_rng, uwb_rng, sonar_rng, imu_rng = rng.spawn(4)
         hz = cfg.physics.rate_hz
-        self.lidar = Lidar(cid, cfg.lidar, lidar_rng)
+        self.lidar = Lidar(ray_cid, cfg.lidar, lidar_rng)
         anchors = self.spec.anchors
         self.uwb = UwbRadio(
-            cid,
+            ray_cid,
             cfg.uwb,
             [a.id for a in anchors],
             np.array([a.position for a in anchors], dtype=float),
             uwb_rng,
         )
-        self.sonar = Sonar(cid, cfg.sonar, sonar_rng)
+        self.sonar = Sonar(ray_cid, cfg.sonar, sonar_rng)
         self.imu = Imu(cfg.imu, imu_rng, cfg.physics.gravity_mps2, hz)
         self.timers = {
             "lidar": RateTimer(cfg.lidar.rate_hz, hz),
@@ -172,6 +182,9 @@ class Simulator:
         )
 
     def close(self) -> None:
+        if self.ray_scene is not None:
+            self.ray_scene.close()
+            self.ray_scene = None
         if self.client is not None and p.isConnected(self.client):
             p.disconnect(self.client)
         self.client = None

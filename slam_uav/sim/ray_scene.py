@@ -1,0 +1,133 @@
+"""A ray-test-only copy of the static world: one triangle mesh in a second pybullet client.
+
+Why a copy: Bullet's broadphase visits every bounding box a ray crosses *before* the
+collision filter is applied, so a 30 m LIDAR beam through a building made of box links pays
+for every wall it passes, whether or not the mask lets it hit them (measured on map2: a
+1081-beam cast costs 2.2 ms with the sensor mask and the same with mask 0). All of the
+world's solids merged into one static concave mesh are a single broadphase entry with
+Bullet's own quantized triangle BVH behind it: the same cast costs 0.86 ms (1.4 ms against
+4.0 ms on one thread), with the same hits.
+
+The copy is taken from the *loaded* bodies' collision shapes (``getCollisionShapeData``,
+``getMeshData``), so it is the geometry the physics uses: boxes become their 12 exact
+triangles, convex meshes (pybullet loads URDF cylinders as 32-sided convex hulls) their hull
+triangles. Only static bodies can be mirrored, and the vehicle is never in the copy, which is
+what the sensors' ray mask asks for anyway. Frames: vertices are in the world frame, m.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pybullet as p
+from scipy.spatial import ConvexHull
+
+_BOX_CORNERS = np.array(
+    [[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float
+)
+# the 12 triangles of a box over _BOX_CORNERS (index = 4*x + 2*y + z, each bit 0 for -1)
+_BOX_TRIANGLES = np.array(
+    [
+        [0, 1, 3], [0, 3, 2],  # x = -1
+        [4, 6, 7], [4, 7, 5],  # x = +1
+        [0, 4, 5], [0, 5, 1],  # y = -1
+        [2, 3, 7], [2, 7, 6],  # y = +1
+        [0, 2, 6], [0, 6, 4],  # z = -1
+        [1, 5, 7], [1, 7, 3],  # z = +1
+    ],
+    dtype=np.int64,
+)  # fmt: skip
+
+
+def _rotation(quat_xyzw: Sequence[float]) -> np.ndarray:
+    return np.array(p.getMatrixFromQuaternion(quat_xyzw), dtype=float).reshape(3, 3)
+
+
+def _link_frame(client: int, body: int, link: int) -> tuple[np.ndarray, np.ndarray]:
+    """World pose of a link's inertial frame (the frame collision shape data refer to)."""
+    if link == -1:
+        pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=client)
+    else:
+        state = p.getLinkState(body, link, computeForwardKinematics=True, physicsClientId=client)
+        pos, orn = state[0], state[1]
+    return np.asarray(pos, dtype=float), _rotation(orn)
+
+
+def _shape_triangles(
+    client: int, body: int, link: int, shape: tuple
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(vertices (V, 3), triangles (T, 3))`` of one collision shape in its own frame."""
+    geom, dims = shape[2], shape[3]
+    if geom == p.GEOM_BOX:
+        return _BOX_CORNERS * (0.5 * np.asarray(dims, dtype=float)), _BOX_TRIANGLES
+    if geom == p.GEOM_MESH:
+        _, verts = p.getMeshData(body, link, physicsClientId=client)
+        if any(d != 1.0 for d in dims):  # whether getMeshData applies the scale is unclear
+            raise ValueError(f"body {body} link {link}: scaled meshes are not mirrored")
+        v = np.asarray(verts, dtype=float).reshape(-1, 3)
+        if len(v) < 4:
+            raise ValueError(f"body {body} link {link}: mesh without vertices to mirror")
+        return v, ConvexHull(v).simplices.astype(np.int64)
+    raise ValueError(f"body {body} link {link}: cannot mirror collision geometry type {geom}")
+
+
+def static_world_mesh(client: int, body_ids: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+    """All collision shapes of the static ``body_ids`` in ``client`` as one triangle soup:
+    ``(vertices (V, 3) world frame m, triangles (T, 3) vertex indices)``."""
+    verts: list[np.ndarray] = []
+    tris: list[np.ndarray] = []
+    count = 0
+    for body in body_ids:
+        links = range(-1, p.getNumJoints(body, physicsClientId=client))
+        for link in links:
+            origin, rot = _link_frame(client, body, link)
+            for shape in p.getCollisionShapeData(body, link, physicsClientId=client):
+                local_v, local_t = _shape_triangles(client, body, link, shape)
+                shape_rot = _rotation(shape[6])
+                in_link = local_v @ shape_rot.T + np.asarray(shape[5], dtype=float)
+                verts.append(in_link @ rot.T + origin)
+                tris.append(local_t + count)
+                count += len(local_v)
+    if not verts:
+        raise ValueError("no collision shapes to mirror")
+    return np.vstack(verts), np.vstack(tris)
+
+
+class RayScene:
+    """A second pybullet client holding the static world as one mesh, for sensor rays only.
+
+    ``client`` is what the ray-cast sensors take as their client id. No physics runs in it.
+    Use as a context manager or call :meth:`close`.
+    """
+
+    def __init__(self, physics_client: int, static_body_ids: Sequence[int]) -> None:
+        vertices, triangles = static_world_mesh(physics_client, static_body_ids)
+        self.vertex_count = len(vertices)
+        self.triangle_count = len(triangles)
+        self.client = p.connect(p.DIRECT)
+        try:
+            shape = p.createCollisionShape(
+                p.GEOM_MESH,
+                vertices=vertices.tolist(),
+                indices=triangles.ravel().tolist(),
+                flags=p.GEOM_FORCE_CONCAVE_TRIMESH,
+                physicsClientId=self.client,
+            )
+            if shape < 0:
+                raise RuntimeError("pybullet could not build the ray-scene mesh")
+            p.createMultiBody(0.0, shape, physicsClientId=self.client)
+        except BaseException:
+            p.disconnect(self.client)
+            raise
+
+    def close(self) -> None:
+        if self.client is not None and p.isConnected(self.client):
+            p.disconnect(self.client)
+        self.client = None
+
+    def __enter__(self) -> RayScene:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
