@@ -23,6 +23,9 @@ Localisation (``results.json`` says which in ``localisation``):
 Completion: ``completed`` is true when the target-based planner declares the map explored,
 or when the evaluator (every ``coverage_period_s``, from the ground-truth raster the planners
 never see) finds the estimated map covering ``coverage_complete`` of the reachable free area.
+A live map that reaches it is first settled (rebuilt from the keyframe scans at the smoothed
+poses, :meth:`~slam_uav.slam.estimator.Estimator.settle_map`) and judged again, so the verdict
+holds for the map the run writes.
 """
 
 from __future__ import annotations
@@ -287,6 +290,10 @@ class Mission:
                 trajectory.append(t, out.truth.position_m, out.truth.quaternion_xyzw)
             if timers["coverage"].due(k) and estimator is not None and estimator.initialised:
                 cov = evaluator.measure(t, estimator.grid)
+                if planner is not None and cov >= cfg.mission.coverage_complete:
+                    # judge the map the run would write (rebuilt at the smoothed poses)
+                    estimator.settle_map()
+                    cov = evaluator.measure(t, estimator.grid, replace_last=True)
                 if self.recorder.enabled:
                     self.recorder.log_scalars(t, frame, {"coverage": float(cov)})
                 if planner is not None and cov >= cfg.mission.coverage_complete:
@@ -509,8 +516,9 @@ class CoverageEvaluator:
         self.series: list[list[float]] = []
         self.last: float = 0.0
 
-    def measure(self, t: float, grid) -> float:
-        """Coverage (0..1) of the estimated ``grid`` now; appended to :attr:`series`."""
+    def measure(self, t: float, grid, replace_last: bool = False) -> float:
+        """Coverage (0..1) of the estimated ``grid`` now; appended to :attr:`series` (or
+        replacing its last entry, a measurement of the same moment before the map settled)."""
         cov = map_coverage(
             grid.values(),
             grid.origin_xy_m,
@@ -520,6 +528,8 @@ class CoverageEvaluator:
             reachable=self._reachable,
         )
         self.last = round(float(cov), 5)
+        if replace_last and self.series:
+            self.series.pop()
         self.series.append([round(t, 3), self.last])
         return cov
 

@@ -515,13 +515,19 @@ class Estimator:
 
     def finish(self) -> None:
         """End of the run: align with the world now if that has not happened yet (a short run
-        whose heading was never pinned down), then rebuild the map from the keyframe scans at
-        the final (smoothed) estimates when any keyframe moved more than
-        ``final_rebuild_threshold_m`` from where its scan was integrated. During the flight
-        scans are integrated at the online pose; the smoothed poses of the final graph are
-        better, and a few centimetres matter on a 5 cm grid."""
+        whose heading was never pinned down), then :meth:`settle_map`."""
         if not self.initialised and self._kf_odom:
             self._try_initialise(max(self._kf_odom), force=True)
+        self.settle_map()
+
+    def settle_map(self) -> None:
+        """Rebuild the map from the keyframe scans at the current (smoothed) estimates when any
+        keyframe moved more than ``final_rebuild_threshold_m`` from where its scan was
+        integrated: the map a run writes. During the flight scans are integrated at the
+        online pose; the smoothed poses are better, and a few centimetres matter on a 5 cm
+        grid. The rebuilt map keeps only keyframe scans, so it can know a little less floor
+        than the live one; the mission settles the map before it accepts a coverage-complete
+        verdict."""
         if self.initialised and self.graph.num_keyframes:
             self._maybe_rebuild(
                 max(self._kf_odom),

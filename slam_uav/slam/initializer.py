@@ -42,19 +42,37 @@ class InitialAlignment:
 
 
 def _residuals(params, tag_xy_odom, tag_z, anchors, ranges):
+    return _predicted(params, tag_xy_odom, tag_z, anchors)[0] - ranges
+
+
+def _predicted(params, tag_xy_odom, tag_z, anchors):
+    """Predicted ranges (N,) and their Jacobian (N, 3) with respect to ``(x0, y0, theta0)``."""
     x0, y0, th = params
     c, s = np.cos(th), np.sin(th)
-    wx = x0 + c * tag_xy_odom[:, 0] - s * tag_xy_odom[:, 1]
-    wy = y0 + s * tag_xy_odom[:, 0] + c * tag_xy_odom[:, 1]
-    d = np.sqrt(
-        (wx - anchors[:, 0]) ** 2 + (wy - anchors[:, 1]) ** 2 + (tag_z - anchors[:, 2]) ** 2
-    )
-    return d - ranges
+    px, py = tag_xy_odom[:, 0], tag_xy_odom[:, 1]
+    dx = x0 + c * px - s * py - anchors[:, 0]
+    dy = y0 + s * px + c * py - anchors[:, 1]
+    d = np.sqrt(dx**2 + dy**2 + (tag_z - anchors[:, 2]) ** 2)
+    inv = 1.0 / np.maximum(d, 1e-9)
+    jac = np.empty((len(d), 3))
+    jac[:, 0] = dx * inv
+    jac[:, 1] = dy * inv
+    jac[:, 2] = (dx * (-s * px - c * py) + dy * (c * px - s * py)) * inv
+    return d, jac
+
+
+def _jacobian(params, tag_xy_odom, tag_z, anchors, ranges):
+    return _predicted(params, tag_xy_odom, tag_z, anchors)[1]
 
 
 def _one_sided_residuals(params, tag_xy_odom, tag_z, anchors, ranges):
     res = _residuals(params, tag_xy_odom, tag_z, anchors, ranges)  # predicted - measured
     return np.where(res < 0.0, LONG_WEIGHT * res, res)
+
+
+def _one_sided_jacobian(params, tag_xy_odom, tag_z, anchors, ranges):
+    d, jac = _predicted(params, tag_xy_odom, tag_z, anchors)
+    return np.where((d - ranges < 0.0)[:, None], LONG_WEIGHT * jac, jac)
 
 
 def align_odometry_to_anchors(
@@ -94,6 +112,7 @@ def align_odometry_to_anchors(
         sol = least_squares(
             _one_sided_residuals,
             start,
+            jac=_one_sided_jacobian,
             args=(tag_xy_odom, tag_z_m, anchor_xyz, ranges_m),
             loss="soft_l1",
             f_scale=2.0 * range_sigma_m,
@@ -112,6 +131,7 @@ def align_odometry_to_anchors(
         best = least_squares(
             _residuals,
             best.x,
+            jac=_jacobian,
             args=(tag_xy_odom, tag_z_m, anchor_xyz, ranges_m),
             loss="soft_l1",
             f_scale=range_sigma_m,

@@ -26,11 +26,12 @@ def test_planner_maps_the_small_world(nav):
     assert res["localisation"] == "estimate"
     assert res["collisions"] == 0
     assert res["completed"], res["reason"]
-    # completion is judged on the live map (>= 0.95); the written map is rebuilt from the
-    # keyframe scans at the smoothed poses and may know a little less free floor
-    live = max(c for _, c in res["coverage_series"])
-    assert live >= 0.95 or res["reason"] == "explored"
-    assert res["coverage"] >= 0.9
+    # a coverage verdict is judged on the settled map, which is the one written
+    if res["reason"] == "coverage":
+        assert res["coverage"] >= 0.95
+        assert res["coverage_series"][-1][1] == pytest.approx(res["coverage"], abs=1e-4)
+    else:
+        assert res["reason"] == "explored" and res["coverage"] >= 0.9
     assert res["sim_time_s"] < 150
     assert res["ate_rmse_m"] < 0.1
     series = res["coverage_series"]

@@ -84,3 +84,29 @@ def test_mostly_nlos_straight_path_keeps_the_heading(seed):
     fit = align_odometry_to_anchors(path, z, anchors, r, 0.1)
     assert abs(se2.wrap_angle(fit.transform[2] - truth[2])) < np.radians(1.5)
     assert np.hypot(*(fit.transform[:2] - truth[:2])) < 0.3
+
+
+@pytest.mark.parametrize("one_sided", [False, True])
+def test_analytic_jacobian_matches_finite_differences(one_sided):
+    from scipy.optimize import approx_fprime
+
+    from slam_uav.slam import initializer
+
+    res, jac = (
+        (initializer._one_sided_residuals, initializer._one_sided_jacobian)
+        if one_sided
+        else (initializer._residuals, initializer._jacobian)
+    )
+    rng = np.random.default_rng(0)
+    tag = rng.uniform(-5.0, 5.0, (40, 2))
+    z = np.full(40, 1.0)
+    anchors = rng.uniform(-10.0, 10.0, (40, 3))
+    ranges = rng.uniform(2.0, 15.0, 40)
+    for params in (np.array([1.0, 2.0, 0.3]), np.array([-3.0, 0.5, 2.9])):
+        numeric = np.array(
+            [
+                approx_fprime(params, lambda q, i=i: res(q, tag, z, anchors, ranges)[i], 1e-7)
+                for i in range(40)
+            ]
+        )
+        np.testing.assert_allclose(jac(params, tag, z, anchors, ranges), numeric, atol=1e-5)
