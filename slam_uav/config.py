@@ -86,6 +86,18 @@ class LidarConfig(Section):
     ray_threads: int = Field(
         0, ge=0, le=64, description="pybullet rayTestBatch numThreads (0 = all)"
     )
+    latency_s: float = Field(
+        0.025,
+        ge=0.0,
+        le=1.0,
+        description="time from taking a scan to its delivery (the UTM-30LX sends a scan after "
+        "its 25 ms sweep); rounded to physics steps",
+    )
+    ray_worker: bool = Field(
+        True,
+        description="cast the scans' rays in a worker process while the mission goes on "
+        "(used when latency_s is at least one physics step; same results)",
+    )
     first_segment_m: float = Field(
         8.0,
         ge=0.0,

@@ -467,7 +467,7 @@ class Mission:
                 pos, quat = out.truth.position_m, out.truth.quaternion_xyzw
             rec.log_est_pose(t, frame, pos, quat)
         if out.scan is not None and lidar_timer is not None and lidar_timer.due(k):
-            rec.log_scan(t, frame, out.scan.points_sensor())
+            rec.log_scan(out.scan.t, frame, out.scan.points_sensor())  # when it was taken
         if out.uwb is not None and out.uwb.ranges and uwb_timer is not None and uwb_timer.due(k):
             anchors = np.array([r.anchor_position_m for r in out.uwb.ranges])
             los = np.array([r.los for r in out.uwb.ranges])

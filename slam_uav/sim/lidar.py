@@ -133,7 +133,12 @@ class Lidar:
         """One scan at time ``t`` (s) from ``origin_world`` (3,), m, with the sensor's
         orientation ``rotation_world_from_sensor`` (3x3, columns are the sensor axes in the
         world frame). The returned ``ranges_m`` array is read-only."""
-        r = self.cast(origin_world, rotation_world_from_sensor)
+        return self.make_scan(t, self.cast(origin_world, rotation_world_from_sensor))
+
+    def make_scan(self, t: float, ranges_m: np.ndarray) -> LidarScan:
+        """The scan taken at time ``t`` (s) from noise-free ranges (:meth:`cast`, here or in
+        a ray worker): range noise drawn now (``cfg.beams`` draws), clipped to the limits."""
+        r = np.array(ranges_m, dtype=float)
         noise = self._rng.standard_normal(self._cfg.beams)  # always drawn: fixed draw count
         r += self._cfg.range_noise_std_m * noise  # inf stays inf
         np.maximum(r, self._rmin, out=r)

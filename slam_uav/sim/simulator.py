@@ -3,7 +3,10 @@
 The ray-cast sensors (LIDAR, UWB line of sight, sonar) test their rays in a
 :class:`~slam_uav.sim.ray_scene.RayScene` (the static world copied into one triangle mesh in
 a second client, ``physics.sensor_rays = "mesh"``, the default) or in the physics client
-itself (``"physics"``); both hold the same geometry, the mesh casts ~2.5x faster.
+itself (``"physics"``); both hold the same geometry, the mesh casts ~2.5x faster. A scan is
+delivered ``lidar.latency_s`` after it was taken (stamped with the time it was taken); in
+between, its rays are cast in a :class:`~slam_uav.sim.ray_worker.RayWorker` process
+(``lidar.ray_worker``) while the mission goes on.
 
 :meth:`Simulator.step` applies the rotor forces, advances physics by one step and returns the
 sensor messages that fell due on that step (each sensor at its own rate on the one physics
@@ -15,6 +18,7 @@ its own child stream (``Generator.spawn``), so adding a sensor does not reshuffl
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +30,7 @@ from slam_uav.sim.lidar import Lidar
 from slam_uav.sim.quadrotor import Quadrotor, quat_to_matrix
 from slam_uav.sim.rate import RateTimer
 from slam_uav.sim.ray_scene import RayScene
+from slam_uav.sim.ray_worker import RayWorker
 from slam_uav.sim.sonar import Sonar
 from slam_uav.sim.uwb import UwbRadio
 from slam_uav.sim.world import load_world
@@ -41,12 +46,12 @@ class StepOutput:
     t: float
     truth: GroundTruth
     rotation: np.ndarray  # world from body, from the true attitude
-    scan: LidarScan | None
+    scan: LidarScan | None  # delivered on this step; taken at scan.t (lidar.latency_s earlier)
     uwb: UwbEpoch | None
     altitude: Altitude | None
     imu: ImuSample | None
     contacts: frozenset[str]  # names of the world links touched at the end of this step
-    lidar_origin_m: np.ndarray | None = None
+    lidar_origin_m: np.ndarray | None = None  # the sensor's position when ``scan`` was taken
     uwb_tag_m: np.ndarray | None = None
 
 
@@ -60,7 +65,12 @@ class Simulator:
         self.dt = 1.0 / cfg.physics.rate_hz
         self.client = p.connect(p.DIRECT)
         self.ray_scene: RayScene | None = None
+        self.ray_worker: RayWorker | None = None
+        #: physics steps from taking a scan to delivering it
+        self.lidar_latency_steps = int(round(cfg.lidar.latency_s * cfg.physics.rate_hz))
         try:
+            if cfg.lidar.ray_worker and self.lidar_latency_steps > 0:
+                self.ray_worker = RayWorker(spec, cfg.lidar)  # starts up beside our set-up
             self._setup(start_index, seed)
         except BaseException:
             self.close()
@@ -117,6 +127,8 @@ class Simulator:
             "sonar": RateTimer(cfg.sonar.rate_hz, hz),
             "imu": RateTimer(cfg.imu.rate_hz, hz),
         }
+        # scans taken, not yet delivered: (delivery step, time, origin, ranges or None)
+        self._scans_in_flight: deque[tuple[int, float, np.ndarray, np.ndarray | None]] = deque()
         self._lidar_offset = self.quad.lidar_offset_m
         self._sonar_offset = self.quad.sonar_offset_m
         self._tag_offset = self.quad.uwb_tag_offset_m
@@ -159,8 +171,18 @@ class Simulator:
         if timers["sonar"].due(k):
             altitude = self.sonar.measure(t, pos + rot @ self._sonar_offset, rot)
         if timers["lidar"].due(k):
-            lidar_origin = pos + rot @ self._lidar_offset
-            scan = self.lidar.scan(t, lidar_origin, rot)
+            origin = pos + rot @ self._lidar_offset
+            ranges = None
+            if self.ray_worker is not None:
+                self.ray_worker.request(origin, rot)
+            else:
+                ranges = self.lidar.cast(origin, rot)
+            self._scans_in_flight.append((k + self.lidar_latency_steps, t, origin, ranges))
+        if self._scans_in_flight and self._scans_in_flight[0][0] == k:
+            _, t_scan, lidar_origin, ranges = self._scans_in_flight.popleft()
+            if ranges is None:
+                ranges = self.ray_worker.collect()
+            scan = self.lidar.make_scan(t_scan, ranges)
         if timers["uwb"].due(k):
             tag = pos + rot @ self._tag_offset
             uwb = self.uwb.measure(t, tag)
@@ -182,6 +204,9 @@ class Simulator:
         )
 
     def close(self) -> None:
+        if self.ray_worker is not None:
+            self.ray_worker.close()
+            self.ray_worker = None
         if self.ray_scene is not None:
             self.ray_scene.close()
             self.ray_scene = None

@@ -20,6 +20,12 @@ Pipeline per message (times are sim seconds, frames REP-103, poses ``(x, y, yaw)
   take-off on.
 * IMU + odometry -> :class:`PlanarMotionFilter`: the horizontal position and velocity the
   flight controller needs (:meth:`Estimator.flight_estimate`).
+* Scans may arrive late (stamped with the time they were taken, after IMU samples of later
+  times: the scanner's latency). Each IMU sample leaves a snapshot (levelling rotation, yaw,
+  height, the motion filter's state); a scan is levelled with the snapshot of its own time,
+  the motion filter goes back to that snapshot, takes the odometry position and replays the
+  IMU samples since; a UWB epoch newer than the odometry waits for the scan of its time. With
+  no latency this is exactly the on-time processing.
 * After each keyframe: iSAM2 update, a rate-limited loop-closure attempt (open3d ICP against old
   keyframes near the estimate), the grid rebuilt if the correction moved past keyframes.
 
@@ -31,6 +37,7 @@ from __future__ import annotations
 import bisect
 import math
 import time
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -72,6 +79,19 @@ class _PendingRange:
     tag_height_m: float
     scan: LidarScan | None  # the latest scan when the range came (for the NLOS check)
     odom: np.ndarray | None  # body pose in the odometry frame at the range's time
+
+
+@dataclass(slots=True)
+class _ImuSnapshot:
+    """The estimator's state as of an IMU sample (until the next one), for late scans."""
+
+    t: float
+    rotation_level: np.ndarray  # level frame from body, from the attitude filter
+    yaw: float  # attitude filter yaw, rad
+    height_m: float  # body centre above the floor (updated by a sonar reading of that time)
+    level_xy: np.ndarray  # levelled specific force, x-y, m/s^2 (what the motion filter took)
+    dt: float  # s since the previous sample
+    motion: tuple  # PlanarMotionFilter.state() after this sample's prediction
 
 
 @dataclass
@@ -147,6 +167,8 @@ class Estimator:
         self._last_imu_t: float | None = None
         self._att_yaw_at_scan = 0.0
         self._motion_xy_at_scan = np.zeros(2)
+        self._snapshots: deque[_ImuSnapshot] = deque()  # IMU samples since the last scan's
+        self._uwb_waiting: list[tuple[UwbEpoch, float]] = []  # (epoch, tag height) > odometry
         self.map_frame_version = 0
         #: pose (x, y, yaw) of the previous map frame in the current one (identity at first)
         self.map_from_previous_frame = np.zeros(3)
@@ -157,10 +179,20 @@ class Estimator:
         self.attitude.update(imu)
         dt = 0.0 if self._last_imu_t is None else imu.t - self._last_imu_t
         self._last_imu_t = imu.t
+        rot = self.attitude.rotation_level()
+        yaw = self.attitude.yaw()
+        level_xy = (rot @ np.asarray(imu.specific_force_mps2))[:2]
         if self._last_odom is not None:
-            level = self.attitude.rotation_level() @ np.asarray(imu.specific_force_mps2)
-            yaw_odom = self._last_odom[2] + (self.attitude.yaw() - self._att_yaw_at_scan)
-            self.motion.predict(rotate_xy(yaw_odom, level[:2]), dt)
+            self.motion.predict(self._accel_odom(yaw, level_xy), dt)
+        self._snapshots.append(
+            _ImuSnapshot(imu.t, rot, yaw, self.height_m, level_xy, dt, self.motion.state())
+        )
+
+    def _accel_odom(self, yaw: float, level_xy: np.ndarray) -> np.ndarray:
+        """A levelled specific force (x-y) turned into the odometry frame, with the heading
+        the last scan's odometry gave plus the gyro's turn since that scan was taken."""
+        assert self._last_odom is not None
+        return rotate_xy(self._last_odom[2] + (yaw - self._att_yaw_at_scan), level_xy)
 
     def on_altitude(self, msg: Altitude) -> None:
         if not math.isfinite(msg.range_m):
@@ -169,11 +201,19 @@ class Estimator:
         if rot[2, 2] < 0.5:
             return
         self.height_m = msg.range_m * rot[2, 2] - float(rot[2] @ self._sonar_off)
+        if self._snapshots and self._snapshots[-1].t <= msg.t:
+            self._snapshots[-1].height_m = self.height_m
 
     def on_uwb(self, epoch: UwbEpoch) -> None:
         if not self.use_uwb or not epoch.ranges or not math.isfinite(self.height_m):
             return
         tag_z = self.height_m + float(self.attitude.rotation_level()[2] @ self._tag_off)
+        if self.log.odom_t and epoch.t > self.log.odom_t[-1]:
+            self._uwb_waiting.append((epoch, tag_z))  # for the scan of its time
+            return
+        self._take_uwb(epoch, tag_z)
+
+    def _take_uwb(self, epoch: UwbEpoch, tag_z: float) -> None:
         odom = self._odom_at(epoch.t) if self.log.odom_t else None
         for r in epoch.ranges:
             if r.anchor_id in self.anchors:
@@ -193,34 +233,45 @@ class Estimator:
                 self.log.trilat_t.append(epoch.t)
                 self.log.trilat_xy.append(xy)
 
+    def _snapshot_at(self, t: float) -> _ImuSnapshot | None:
+        """The newest IMU snapshot at or before ``t`` (None: no IMU sample yet, or none that
+        old any more); older snapshots are dropped (scans arrive in time order)."""
+        snaps = self._snapshots
+        while len(snaps) > 1 and snaps[1].t <= t:
+            snaps.popleft()
+        if snaps and snaps[0].t <= t:
+            return snaps[0]
+        return None
+
     def on_scan(self, scan: LidarScan) -> None:
         t0 = time.perf_counter()
         self._latest_t = scan.t
         self._last_scan = scan
-        rot = self.attitude.rotation_level()
-        lidar_h = (
-            self.height_m + float(rot[2] @ self._lidar_off)
-            if math.isfinite(self.height_m)
-            else None
-        )
+        snap = self._snapshot_at(scan.t)
+        if snap is None:  # no IMU: the state now is all there is
+            rot, height, yaw = self.attitude.rotation_level(), self.height_m, self.attitude.yaw()
+            motion_xy = self.motion.position_m
+        else:
+            rot, height, yaw = snap.rotation_level, snap.height_m, snap.yaw
+            motion_xy = snap.motion[0][:, 0].copy()
+        lidar_h = height + float(rot[2] @ self._lidar_off) if math.isfinite(height) else None
         pts = level_scan(scan, rot, lidar_h, self.cfg.slam.odometry)
-        sensor_pose = self.odometry.register(pts, self._predicted_sensor_delta())
+        sensor_pose = self.odometry.register(pts, self._predicted_sensor_delta(motion_xy, yaw))
         body = se2.compose(sensor_pose, se2.inverse(self._mount))
         self.log.odom_t.append(scan.t)
         self.log.odom_pose.append(body)
         if self._last_odom is not None:
             self._path_m += float(np.hypot(*(body[:2] - self._last_odom[:2])))
         self._last_odom = body
-        self._att_yaw_at_scan = self.attitude.yaw()
-        self.motion.update(body[:2])
-        self._motion_xy_at_scan = self.motion.position_m
+        self._att_yaw_at_scan = yaw
+        self._correct_motion(snap, body[:2])
         points_body = se2.transform_points(self._mount, pts[:, :2]) if len(pts) else pts[:, :2]
 
         kf = self.keyframes.update(scan.t, body)
         if kf is not None:
             self._kf_odom[kf.index] = body
             self._kf_t[kf.index] = scan.t
-            self._kf_height[kf.index] = self.height_m
+            self._kf_height[kf.index] = height
             self.scans.add(kf.index, points_body)
             self._on_keyframe(kf.index, kf.relative)
         self._scan_count += 1
@@ -231,18 +282,36 @@ class Estimator:
             if kf is not None:
                 self.mapper.note_keyframe(kf.index, pose)
         self.log.scan_ms.append((time.perf_counter() - t0) * 1e3)
+        while self._uwb_waiting and self._uwb_waiting[0][0].t <= scan.t:
+            self._take_uwb(*self._uwb_waiting.pop(0))
 
-    def _predicted_sensor_delta(self) -> np.ndarray | None:
+    def _correct_motion(self, snap: _ImuSnapshot | None, odom_xy: np.ndarray) -> None:
+        """Correct the motion filter with the odometry position of a scan taken at ``snap``'s
+        time: back to that state, update, replay the IMU samples since (refreshing their
+        snapshots, which a later scan may go back to)."""
+        if snap is not None:
+            self.motion.restore(snap.motion)
+        self.motion.update(odom_xy)
+        self._motion_xy_at_scan = self.motion.position_m
+        if snap is None:
+            return
+        snap.motion = self.motion.state()
+        for later in list(self._snapshots)[1:]:
+            self.motion.predict(self._accel_odom(later.yaw, later.level_xy), later.dt)
+            later.motion = self.motion.state()
+
+    def _predicted_sensor_delta(self, motion_xy: np.ndarray, yaw: float) -> np.ndarray | None:
         """The level sensor frame's motion since the last scan as the IMU-driven motion filter
-        and the gyro predict it (previous sensor frame), or None before there is one."""
+        (its position ``motion_xy`` and the gyro's ``yaw`` at the new scan's time) predicts it
+        (previous sensor frame), or None before there is one."""
         if self._last_odom is None or not self.motion.initialised:
             return None
-        moved = self.motion.position_m - self._motion_xy_at_scan
+        moved = motion_xy - self._motion_xy_at_scan
         predicted_body = np.array(
             [
                 self._last_odom[0] + moved[0],
                 self._last_odom[1] + moved[1],
-                self._last_odom[2] + (self.attitude.yaw() - self._att_yaw_at_scan),
+                self._last_odom[2] + (yaw - self._att_yaw_at_scan),
             ]
         )
         before = se2.compose(self._last_odom, self._mount)

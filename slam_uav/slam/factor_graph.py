@@ -223,6 +223,7 @@ class PoseGraph:
         self._estimate_scale = bool(estimate_range_scale)
         self._scale_prior_sigma = float(range_scale_prior_sigma)
         self._isam = gtsam.ISAM2(_isam_params(cfg))
+        self._pose_cache: dict[int, np.ndarray] = {}
         self._all = gtsam.NonlinearFactorGraph()
         self._new_factors = gtsam.NonlinearFactorGraph()
         self._new_values = gtsam.Values()
@@ -391,6 +392,7 @@ class PoseGraph:
         self._new_values = gtsam.Values()
         self._pending.clear()
         self._smoothed = None
+        self._pose_cache.clear()
         ms = (time.perf_counter() - start) * 1e3
         self.update_ms.append(ms)
         return ms
@@ -404,7 +406,12 @@ class PoseGraph:
             return self._pending[index].copy()
         if index not in self._times:
             raise KeyError(f"keyframe {index} does not exist")
-        return _array(self._isam.calculateEstimatePose2(X(index)))
+        # the flight controller asks for the newest keyframe at 120 Hz; iSAM2 changes only
+        # in update(), which clears this
+        cached = self._pose_cache.get(index)
+        if cached is None:
+            cached = self._pose_cache[index] = _array(self._isam.calculateEstimatePose2(X(index)))
+        return cached.copy()
 
     def poses(self) -> np.ndarray:
         """All keyframe estimates ``(K, 3)`` in index order (the iSAM2 estimate)."""

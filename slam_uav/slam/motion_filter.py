@@ -43,6 +43,17 @@ class PlanarMotionFilter:
         """Filtered velocity (vx, vy), odometry frame, m/s."""
         return self._x[:, 1].copy()
 
+    def state(self) -> tuple[np.ndarray, np.ndarray, bool]:
+        """A copy of the filter's state, for :meth:`restore`."""
+        return self._x.copy(), self._p.copy(), self.initialised
+
+    def restore(self, state: tuple[np.ndarray, np.ndarray, bool]) -> None:
+        """Go back to a state from :meth:`state` (to apply a measurement that arrived late)."""
+        x, p, initialised = state
+        self._x = x.copy()
+        self._p = p.copy()
+        self.initialised = initialised
+
     def predict(self, accel_xy_mps2: np.ndarray, dt: float) -> None:
         """Propagate by ``dt`` s under horizontal acceleration ``accel_xy_mps2`` (odom frame)."""
         if not self.initialised or dt <= 0.0:
@@ -51,9 +62,13 @@ class PlanarMotionFilter:
         x = self._x
         x[:, 0] += x[:, 1] * dt + 0.5 * a * dt * dt
         x[:, 1] += a * dt
-        f = np.array([[1.0, dt], [0.0, 1.0]])
-        g = np.array([[0.5 * dt * dt], [dt]])
-        self._p = f @ self._p @ f.T + self._q * (g @ g.T)
+        # P <- F P F^T + q g g^T with F = [[1, dt], [0, 1]], g = [dt^2 / 2, dt], written out
+        # (this runs at the IMU rate and again for every late scan's replay)
+        (p00, p01), (_, p11) = self._p.tolist()
+        q, dt2 = self._q, dt * dt
+        n00 = p00 + 2.0 * dt * p01 + dt2 * p11 + q * 0.25 * dt2 * dt2
+        n01 = p01 + dt * p11 + q * 0.5 * dt2 * dt
+        self._p = np.array([[n00, n01], [n01, p11 + q * dt2]])
 
     def update(self, position_xy_m: np.ndarray) -> None:
         """Correct with an odometry position (x, y), odometry frame, m."""

@@ -1,0 +1,130 @@
+"""LIDAR ray casts in a worker process, overlapping the rest of the mission.
+
+The scanner delivers a scan ``lidar.latency_s`` after taking it (the UTM-30LX sends a scan
+once its 25 ms sweep is over), so the ranges for the pose at which a scan is taken are not
+needed until then. The simulator sends that pose here and goes on stepping; the worker casts
+the 1081 rays on its own mesh copy of the world (:class:`~slam_uav.sim.ray_scene.RayScene`,
+one ray-test thread) and the simulator collects the noise-free ranges when the scan is due.
+Range noise is still drawn in the simulator, in scan order, so a run's results do not depend
+on where the rays were cast (a test checks).
+
+The worker is a fresh interpreter (``python -m slam_uav.sim.ray_worker``) talking over two
+inherited pipes, not a ``multiprocessing`` child: that would re-run the caller's main script.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from multiprocessing.connection import Connection
+from pathlib import Path
+
+import numpy as np
+import pybullet as p
+
+from slam_uav.config import LidarConfig
+from slam_uav.sim.lidar import Lidar
+from slam_uav.sim.ray_scene import RayScene
+from slam_uav.sim.world import load_world
+from slam_uav.sim.world_spec import WorldSpec
+
+
+class RayWorker:
+    """Client side: :meth:`request` a cast, later :meth:`collect` its ranges, in order."""
+
+    def __init__(self, spec: WorldSpec, cfg: LidarConfig) -> None:
+        to_child_r, to_child_w = os.pipe()
+        from_child_r, from_child_w = os.pipe()
+        env = dict(os.environ)
+        package_root = str(Path(__file__).resolve().parents[2])  # the same slam_uav as here
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, (package_root, env.get("PYTHONPATH"))))
+        self._proc: subprocess.Popen | None = subprocess.Popen(
+            [sys.executable, "-m", "slam_uav.sim.ray_worker", str(to_child_r), str(from_child_w)],
+            pass_fds=(to_child_r, from_child_w),
+            stdout=subprocess.DEVNULL,  # pybullet prints its banner there
+            env=env,
+        )
+        os.close(to_child_r)
+        os.close(from_child_w)
+        self._send = Connection(to_child_w, readable=False)
+        self._recv = Connection(from_child_r, writable=False)
+        self.pending = 0
+        self._ready = False  # the worker starts while the simulator sets itself up
+        try:
+            self._send.send((spec, cfg))
+        except BaseException:
+            self.close()
+            raise
+
+    def _expect(self, kind: str):
+        try:
+            tag, payload = self._recv.recv()
+        except EOFError:
+            raise RuntimeError("the LIDAR ray worker died (see its traceback above)") from None
+        if tag == "error":
+            raise RuntimeError(f"the LIDAR ray worker failed: {payload}")
+        if tag != kind:
+            raise RuntimeError(f"the LIDAR ray worker sent {tag!r}, expected {kind!r}")
+        return payload
+
+    def request(self, origin_world: np.ndarray, rotation_world_from_sensor: np.ndarray) -> None:
+        """Start casting a scan from this sensor pose (world frame, m; 3x3)."""
+        if not self._ready:
+            self._expect("ready")
+            self._ready = True
+        self._send.send((np.asarray(origin_world, float), np.asarray(rotation_world_from_sensor)))
+        self.pending += 1
+
+    def collect(self) -> np.ndarray:
+        """Noise-free ranges (m, ``inf`` = no return) of the oldest requested cast."""
+        ranges = self._expect("ranges")
+        self.pending -= 1
+        return ranges
+
+    def close(self) -> None:
+        if self._proc is None:
+            return
+        for conn in (self._send, self._recv):
+            conn.close()  # the worker reads EOF and ends
+        try:
+            self._proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self._proc.kill()
+            self._proc.wait()
+        self._proc = None
+
+
+def _serve(read_fd: int, write_fd: int) -> None:
+    recv = Connection(read_fd, writable=False)
+    send = Connection(write_fd, readable=False)
+    spec, cfg = recv.recv()
+    try:
+        client = p.connect(p.DIRECT)
+        try:
+            world = load_world(client, spec)
+            scene = RayScene(client, [world.body_id])
+        finally:
+            p.disconnect(client)
+        # one thread: the mission's process needs the other core
+        lidar = Lidar(  # its generator is unused: cast() draws no noise
+            scene.client, cfg.model_copy(update={"ray_threads": 1}), np.random.default_rng(0)
+        )
+    except Exception as exc:  # noqa: BLE001 - reported to the simulator, which raises
+        send.send(("error", f"{type(exc).__name__}: {exc}"))
+        return
+    send.send(("ready", None))
+    try:
+        while True:
+            origin, rotation = recv.recv()
+            send.send(("ranges", lidar.cast(origin, rotation)))
+    except (EOFError, BrokenPipeError):
+        pass
+    finally:
+        scene.close()
+
+
+if __name__ == "__main__":  # python -m slam_uav.sim.ray_worker READ_FD WRITE_FD
+    from slam_uav.sim.ray_worker import _serve as serve  # the package's module, not __main__
+
+    serve(int(sys.argv[1]), int(sys.argv[2]))
