@@ -3,9 +3,9 @@
 Runs one mission (default: map2, target-based, start 0, recording on, as ``slam-uav run``)
 and prints its real-time factor (simulated s per wall s) and the commit. With ``--profile``
 the mission runs under cProfile (which slows it by ~10-20 %) and the wall time is split into
-the parts that matter: LIDAR ray casts, the rest of the simulator step (physics, other
-sensors, controller), the estimator per scan (KISS-ICP, graph, grid), UWB handling, the
-planner, recording, the coverage evaluator.
+the parts that matter: LIDAR ray casts (or, with the ray worker, handing them off), the rest
+of the simulator step (physics, other sensors, controller), the estimator per scan (KISS-ICP,
+graph, grid), UWB handling, the planner, recording, the coverage evaluator.
 
 Usage: ``python benchmarks/mission_speed.py [--world map2] [--nav target] [--start 0]
 [--profile]``. Run it on an idle machine: the figure is a wall-clock one.
@@ -24,7 +24,9 @@ from slam_uav.config import Config
 from slam_uav.mission import git_commit, run_mission
 
 PARTS = {
-    "LIDAR ray casts": ("lidar.py", "cast"),
+    "LIDAR ray casts (in this process; 0 with lidar.ray_worker)": ("lidar.py", "cast"),
+    "LIDAR hand-off to the ray worker (request)": ("ray_worker.py", "request"),
+    "LIDAR hand-off to the ray worker (collect)": ("ray_worker.py", "collect"),
     "simulator step (all)": ("simulator.py", "step"),
     "estimator per scan": ("estimator.py", "on_scan"),
     "  of which KISS-ICP register": ("odometry.py", "register"),
