@@ -43,8 +43,11 @@ def test_exploration_maps_the_small_world():
     """The memoryless explorer flies the small world to the edge of the 95 % rule and not
     reliably past it: measured 0.946-0.950 of the reachable floor known free after 150 s
     over seeds 0-2, with and without the scanner's latency; seed 0 crossed the rule only
-    without the latency (at 52 s). So this checks that it maps the world, safely, and ends
-    for a reason it may end with, not that it crosses 0.95."""
+    without the latency (at 52 s). With it, seed 0 never leaves the first room (its path
+    stays at x <= 5.1 m) and sees most of the second through the doorway; the largest-ratio
+    opening it picks at each station keeps pointing back into the room it is in. So this
+    checks that it maps the world, safely, and ends for a reason it may end with, not that
+    it crosses 0.95."""
     res = run("explore").results
     assert res["localisation"] == "estimate"
     assert res["collisions"] == 0
