@@ -49,7 +49,6 @@ class RayWorker:
         os.close(from_child_w)
         self._send = Connection(to_child_w, readable=False)
         self._recv = Connection(from_child_r, writable=False)
-        self.pending = 0
         self._ready = False  # the worker starts while the simulator sets itself up
         try:
             self._send.send((spec, cfg))
@@ -74,13 +73,10 @@ class RayWorker:
             self._expect("ready")
             self._ready = True
         self._send.send((np.asarray(origin_world, float), np.asarray(rotation_world_from_sensor)))
-        self.pending += 1
 
     def collect(self) -> np.ndarray:
         """Noise-free ranges (m, ``inf`` = no return) of the oldest requested cast."""
-        ranges = self._expect("ranges")
-        self.pending -= 1
-        return ranges
+        return self._expect("ranges")
 
     def close(self) -> None:
         if self._proc is None:

@@ -35,6 +35,7 @@ The estimator never reads the ``los`` flag of a range (that is the simulator's s
 from __future__ import annotations
 
 import bisect
+import itertools
 import math
 import time
 from collections import deque
@@ -296,7 +297,7 @@ class Estimator:
         if snap is None:
             return
         snap.motion = self.motion.state()
-        for later in list(self._snapshots)[1:]:
+        for later in itertools.islice(self._snapshots, 1, None):
             self.motion.predict(self._accel_odom(later.yaw, later.level_xy), later.dt)
             later.motion = self.motion.state()
 
