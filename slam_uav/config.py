@@ -435,6 +435,12 @@ class TargetConfig(Section):
     )
     yaw_gain: float = Field(1.5, gt=0.0, le=10.0)
     max_yaw_rate_rps: float = Field(1.0, gt=0.0, le=5.0)
+    explored_rule: Literal["checked", "paper"] = Field(
+        "checked",
+        description="when an empty destination list means explored: 'checked' = only once "
+        "the map can support it (a full turn, leftover frontier looked at, map frame "
+        "aligned; nav/verdict.py), 'paper' = at once, as Algorithm 2 reads",
+    )
 
 
 class NavConfig(Section):

@@ -20,12 +20,17 @@ Localisation (``results.json`` says which in ``localisation``):
   attitude (an AHRS stand-in) and the IMU gyro; with the estimate, the heading is replaced by
   the estimated one.
 
-Completion: ``completed`` is true when the target-based planner declares the map explored,
-or when the evaluator (every ``coverage_period_s``, from the ground-truth raster the planners
-never see) finds the estimated map covering ``coverage_complete`` of the reachable free area.
-A live map that reaches it is first settled (rebuilt from the keyframe scans at the smoothed
-poses, :meth:`~slam_uav.slam.estimator.Estimator.settle_map`) and judged again, so the verdict
-holds for the map the run writes.
+Completion: with a planner, ``completed`` is the evaluator's verdict on the map the run
+writes: its coverage of the reachable free area (from the ground-truth raster the planners
+never see) is at least ``coverage_complete``, whatever ended the run; ``reason`` says what did
+(a planner's ``explored`` on a map below the threshold is ``completed: false``). Every
+``coverage_period_s`` the evaluator measures the live map and ends the run (``coverage``)
+once it reaches the threshold; a live map that does is first settled (rebuilt from the
+keyframe scans at the smoothed poses,
+:meth:`~slam_uav.slam.estimator.Estimator.settle_map`) and judged again, so the verdict holds
+for the map the run writes. A map never aligned with the world (the estimator's
+``map_frame`` is ``odometry``) cannot be judged: its coverage is null, not completed. The tour
+completes when its last waypoint is reached.
 """
 
 from __future__ import annotations
@@ -297,7 +302,7 @@ class Mission:
                 if self.recorder.enabled:
                     self.recorder.log_scalars(t, frame, {"coverage": float(cov)})
                 if planner is not None and cov >= cfg.mission.coverage_complete:
-                    completed, reason = True, "coverage"
+                    reason = "coverage"
                     break
 
             if on_estimate and setpoint is None and estimator is not None and estimator.log.odom_t:
@@ -330,7 +335,6 @@ class Mission:
                             )
                         if planner.done:
                             reason = planner.done_reason or "done"
-                            completed = reason == "explored"
                             break
                     else:
                         setpoint = nav.setpoint(self._localise(out, altitude))
@@ -374,6 +378,8 @@ class Mission:
                 not evaluator.series or evaluator.series[-1][0] < sim_time
             ):
                 evaluator.measure(sim_time, estimator.grid)
+            if planner is not None and estimator.initialised:
+                completed = evaluator.judge(estimator.grid) >= cfg.mission.coverage_complete
         results: dict[str, Any] = {
             "world": self.spec.name,
             "nav": self.nav_name,
@@ -395,6 +401,7 @@ class Mission:
             "coverage_series": evaluator.series,
             "stop_events": stop_events,
             "nav_stats": nav_stats(planner, safety),
+            "map_frame": None if estimator is None else estimator.map_frame,
             "takeoff_time_s": None if takeoff_time is None else round(takeoff_time, 4),
             "max_rotor_speed_rads": round(max_rotor, 3),
             "rotor_saturation_fraction": round(saturated_steps / max(control_steps, 1), 6),
@@ -519,7 +526,16 @@ class CoverageEvaluator:
     def measure(self, t: float, grid, replace_last: bool = False) -> float:
         """Coverage (0..1) of the estimated ``grid`` now; appended to :attr:`series` (or
         replacing its last entry, a measurement of the same moment before the map settled)."""
-        cov = map_coverage(
+        cov = self.judge(grid)
+        self.last = round(float(cov), 5)
+        if replace_last and self.series:
+            self.series.pop()
+        self.series.append([round(t, 3), self.last])
+        return cov
+
+    def judge(self, grid) -> float:
+        """Coverage (0..1) of the reachable free area that ``grid`` (world frame) knows free."""
+        return map_coverage(
             grid.values(),
             grid.origin_xy_m,
             grid.resolution_m,
@@ -527,11 +543,6 @@ class CoverageEvaluator:
             self._start_xy,
             reachable=self._reachable,
         )
-        self.last = round(float(cov), 5)
-        if replace_last and self.series:
-            self.series.pop()
-        self.series.append([round(t, 3), self.last])
-        return cov
 
 
 def nav_input(est: Estimator, scan, lidar_offset_xy: np.ndarray) -> NavInput:
@@ -544,6 +555,7 @@ def nav_input(est: Estimator, scan, lidar_offset_xy: np.ndarray) -> NavInput:
         altitude_m=e.altitude_m,
         scan=None if scan is None else ScanView.from_scan(scan, lidar_offset_xy),
         grid=est.grid,
+        frame_settled=est.map_frame_settled,
     )
 
 
@@ -578,6 +590,8 @@ def nav_stats(planner, safety: SafetyLayer) -> dict[str, Any] | None:
     if hasattr(planner, "set_aside"):
         stats["set_aside"] = len(planner.set_aside)
         stats["approaches"] = len(planner.approaches)
+    if hasattr(planner, "rule"):
+        stats.update(planner.rule.stats())
     if getattr(planner, "plan_ms", None):
         ms = np.asarray(planner.plan_ms)
         stats["plan_ms_median"] = round(float(np.median(ms)), 3)
@@ -638,13 +652,11 @@ def write_outputs(outcome: MissionOutcome, out_dir: Path) -> None:
     traj = outcome.trajectory_gt
     write_tum(out_dir / "trajectory_gt.tum", traj.t, traj.xyz, traj.quat_xyzw)
     est = outcome.estimator
-    if est is not None and est.initialised and est.graph.num_keyframes:
-        poses = est.graph.poses()
-        heights = np.array([est.keyframe_height(int(i)) for i in est.graph.indices])
+    if est is not None and len(est.keyframe_poses()[0]):
+        indices, times, poses = est.keyframe_poses()  # the map's frame (results: map_frame)
+        heights = np.array([est.keyframe_height(int(i)) for i in indices])
         xyz = np.column_stack((poses[:, :2], heights))
-        write_tum(
-            out_dir / "trajectory_est.tum", est.graph.times(), xyz, _yaw_quaternions(poses[:, 2])
-        )
+        write_tum(out_dir / "trajectory_est.tum", times, xyz, _yaw_quaternions(poses[:, 2]))
         grid = est.grid
         write_map(out_dir, grid.values(), grid.origin_xy_m, grid.resolution_m)
     atomic_write_text(out_dir / "results.json", json.dumps(outcome.results, indent=2) + "\n")

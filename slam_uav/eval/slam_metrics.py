@@ -98,12 +98,14 @@ def slam_block(
             t_gt,
             true_tag_xy(truth, tag_offset_body_m),
         )
-    grid = est.grid
-    values = grid.values()
-    precision, recall = map_precision_recall(
-        values, grid.origin_xy_m, grid.resolution_m, raster, start_xy
-    )
-    cov = coverage(values, grid.origin_xy_m, grid.resolution_m, raster, start_xy)
+    precision = recall = cov = None
+    if est.map_frame == "world":  # a map in the odometry frame cannot be laid on the truth
+        grid = est.grid
+        values = grid.values()
+        precision, recall = map_precision_recall(
+            values, grid.origin_xy_m, grid.resolution_m, raster, start_xy
+        )
+        cov = coverage(values, grid.origin_xy_m, grid.resolution_m, raster, start_xy)
     upd = np.array(graph.update_ms) if graph.update_ms else np.array([np.nan])
     scan = np.array(log.scan_ms) if log.scan_ms else np.array([np.nan])
     block = {
@@ -128,5 +130,6 @@ def slam_block(
         "ranges_rejected_nlos": est.ranges_nlos,
         "ranges_rejected_gate": est.ranges_gated,
         "initialised_at_s": _round(log.online_t[0] if log.online_t else None, 3),
+        "init_yaw_sigma_deg": _round(float(np.degrees(est.init_yaw_sigma_rad)), 4),
     }
     return block, _round(cov)

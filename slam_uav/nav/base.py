@@ -66,6 +66,10 @@ class NavInput:
     altitude_m: float
     scan: ScanView | None
     grid: OccupancyGrid
+    #: the map frame will not change again: the estimator has aligned its odometry with the
+    #: world, or has flown far enough to know it cannot (a planner may declare the map
+    #: explored only then; see :mod:`slam_uav.nav.verdict`)
+    frame_settled: bool = True
 
 
 @dataclass

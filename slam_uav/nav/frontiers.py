@@ -28,16 +28,24 @@ from slam_uav.nav.planning_grid import PlanningGrid
 _EIGHT = np.ones((3, 3), dtype=bool)
 
 
-def frontier_mask(
+def frontier_cells(
     pg: PlanningGrid, min_cluster_cells: int, min_unknown_cells: int = 1
 ) -> np.ndarray:
-    """Flyable frontier cells; see the module docstring for the two size thresholds."""
+    """Free cells bordering unknown space, with or without clearance (bool mask of the
+    lattice); see the module docstring for the two size thresholds."""
     unknown = _without_small_regions(pg.unknown, min_unknown_cells)
     near_unknown = ndimage.binary_dilation(unknown, structure=_EIGHT)
     frontier = pg.free & near_unknown
     if min_cluster_cells > 1 and frontier.any():
         frontier = _without_small_regions(frontier, min_cluster_cells)
-    return frontier & pg.flyable
+    return frontier
+
+
+def frontier_mask(
+    pg: PlanningGrid, min_cluster_cells: int, min_unknown_cells: int = 1
+) -> np.ndarray:
+    """Flyable frontier cells (the candidates' mask): :func:`frontier_cells` with clearance."""
+    return frontier_cells(pg, min_cluster_cells, min_unknown_cells) & pg.flyable
 
 
 def _without_small_regions(mask: np.ndarray, min_cells: int) -> np.ndarray:

@@ -4,7 +4,11 @@ Main loop (Algorithm 2), run on every :meth:`TargetPlanner.step`:
 
 1. With no destination (at the start, or DestReached): add the destination to the visited
    list, re-examine the map with FindOpenSpaces (:mod:`slam_uav.nav.frontiers`) and, if the
-   list is empty, declare the map explored (``done``, reason ``"explored"``).
+   list is empty, declare the map explored (``done``, reason ``"explored"``) — once the map
+   can support it (``explored_rule = "checked"``, :mod:`slam_uav.nav.verdict`: a full turn
+   first, leftover frontier cells too near a wall looked at from the nearest reachable
+   spot, the map frame aligned with the world, a full turn where the verdict is taken);
+   ``"paper"`` declares it on the first empty list, as the paper's Algorithm 2 reads.
 2. SelectNextDestination (Algorithm 4): the candidate nearest to the vehicle (straight-line
    distance, as in the paper); if isFlyable (the straight segment keeps the clearance on known
    free cells) it is flown to directly, otherwise A* (8-connected, Euclidean heuristic,
@@ -48,6 +52,7 @@ from slam_uav.nav.astar import astar
 from slam_uav.nav.base import NavInput, NavVisuals, heading_command, transform_xy, wrap_angle
 from slam_uav.nav.frontiers import find_open_spaces
 from slam_uav.nav.planning_grid import PlanningGrid
+from slam_uav.nav.verdict import ExploredRule, LookAround
 from slam_uav.types import VelocityCommand
 
 MAX_SELECT_TRIES = 8
@@ -84,6 +89,8 @@ class TargetPlanner:
         self._best_t = 0.0
         self.plan_ms: list[float] = []
         self._unreachable_since: float | None = None
+        self.rule = ExploredRule()
+        self._look = LookAround()
 
     # ------------------------------------------------------------------ main loop
 
@@ -91,6 +98,10 @@ class TargetPlanner:
         here = np.array([inp.pose.x, inp.pose.y])
         if self.done:
             return self._hover()
+        if self._look.active:
+            if not self._look.update(inp.pose.yaw):
+                return self._turn()
+            self.rule.turned_at(here)
         if (
             self.goal is not None
             and float(np.hypot(*(self.goal - here))) < self.cfg.reach_tolerance_m
@@ -104,6 +115,8 @@ class TargetPlanner:
             self._check(inp, here)
         if self.goal is None:
             self._select(inp, here)
+            if self._look.active:
+                return self._turn()
             if self.goal is None:
                 return self._hover()
         return self._follow(inp, here)
@@ -122,7 +135,7 @@ class TargetPlanner:
         all_cands = self._candidates(pg)
         self.candidates = all_cands
         if len(all_cands) == 0:
-            self.done, self.done_reason = True, "explored"
+            self._list_empty(inp, pg, here)
             return
         # A* can only reach the vehicle's own 4-connected flyable region (its diagonal moves
         # need both orthogonal cells, so 8-moves add no reachability): candidates elsewhere
@@ -149,6 +162,29 @@ class TargetPlanner:
             self._set_goal(inp.t, here, target, path)
             break
         self.plan_ms.append((time.perf_counter() - t0) * 1e3)
+
+    def _list_empty(self, inp: NavInput, pg: PlanningGrid, here: np.ndarray) -> None:
+        """No destination left: explored, or what the verdict needs first (see the module
+        docstring of :mod:`slam_uav.nav.verdict`)."""
+        if self.cfg.explored_rule == "paper":
+            self.done, self.done_reason = True, "explored"
+            return
+        verdict = self.rule.decide(
+            inp, pg, self.cfg.min_frontier_cells, self._min_unknown_cells(pg)
+        )
+        if verdict.action == "explored":
+            self.done, self.done_reason = True, "explored"
+        elif verdict.action == "look_around":
+            self._look.start(inp.pose.yaw)
+        else:
+            assert verdict.spot is not None
+            path = self._plan(pg, here, verdict.spot)
+            if path is not None:  # else: the rule remembers the spot and offers another
+                self._set_goal(inp.t, here, verdict.spot, path)
+                self._approaching = True
+
+    def _min_unknown_cells(self, pg: PlanningGrid) -> int:
+        return max(1, round(self.cfg.min_unknown_area_m2 / pg.resolution_m**2))
 
     def _set_aside(self, target: np.ndarray) -> None:
         target = np.asarray(target, dtype=float).copy()
@@ -210,7 +246,7 @@ class TargetPlanner:
             np.array(self.blacklist + self.set_aside).reshape(-1, 2),
             self.cfg.visit_radius_m,
             self.cfg.min_frontier_cells,
-            max(1, round(self.cfg.min_unknown_area_m2 / pg.resolution_m**2)),
+            self._min_unknown_cells(pg),
         )
 
     def _plan(self, pg: PlanningGrid, here: np.ndarray, target: np.ndarray) -> np.ndarray | None:
@@ -303,6 +339,10 @@ class TargetPlanner:
     def _hover(self) -> VelocityCommand:
         return VelocityCommand(0.0, 0.0, self.altitude_m, 0.0, "world")
 
+    def _turn(self) -> VelocityCommand:
+        """Turn in place (counter-clockwise) at the heading rate limit: a look around."""
+        return VelocityCommand(0.0, 0.0, self.altitude_m, self.cfg.max_yaw_rate_rps, "world")
+
     # ------------------------------------------------------------------ frames, drawing
 
     def reframe(self, old_in_new: np.ndarray) -> None:
@@ -313,6 +353,7 @@ class TargetPlanner:
         self.set_aside = [transform_xy(t, p)[0] for p in self.set_aside]
         self.approaches = [transform_xy(t, p)[0] for p in self.approaches]
         self._readmit_history = [(transform_xy(t, p)[0], n) for p, n in self._readmit_history]
+        self.rule.reframe(t)
         if self.goal is not None:
             self.goal = transform_xy(t, self.goal)[0]
         if len(self.path):

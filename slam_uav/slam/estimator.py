@@ -68,6 +68,10 @@ INIT_MAX_YAW_SIGMA_RAD = 0.005
 """The alignment is accepted once its heading sigma is below this (a turn or a longer path),"""
 INIT_MAX_DISTANCE_M = 8.0
 """or, failing that, after this much odometry path."""
+FINAL_MAX_YAW_SIGMA_RAD = 0.01
+"""A run that ends before the in-flight alignment is aligned at the end only if the ranges
+pin its heading this well (0.57 deg: 10 cm at 10 m); otherwise its map stays in the odometry
+frame and says so, rather than sitting in the world at a guessed heading."""
 COVARIANCE_EVERY = 5
 """Keyframes between marginal covariance refreshes (for the range gate and the planner)."""
 
@@ -325,6 +329,17 @@ class Estimator:
     def initialised(self) -> bool:
         return self.odom_to_world is not None
 
+    @property
+    def map_frame_settled(self) -> bool:
+        """The map frame will not change any more: aligned with the world, or never to be
+        (no UWB, no anchors, or ``INIT_MAX_DISTANCE_M`` flown with too few ranges to try)."""
+        return (
+            self.initialised
+            or not self.use_uwb
+            or not self.anchors
+            or self._path_m >= INIT_MAX_DISTANCE_M
+        )
+
     def _odom_at(self, t: float) -> np.ndarray:
         """Body pose in the odometry frame at time ``t``, interpolated between scans."""
         ts = self.log.odom_t
@@ -438,9 +453,12 @@ class Estimator:
             return self._init_sigma_m
         return _horizontal_sigma(cov)
 
-    def _try_initialise(self, index: int, force: bool = False) -> None:
+    def _try_initialise(
+        self, index: int, force: bool = False, max_yaw_sigma_rad: float = math.inf
+    ) -> None:
         """Solve the world alignment once the odometry has flown far enough (``force``: now,
-        with whatever ranges there are, however loose the heading)."""
+        with whatever ranges there are, accepted if its heading sigma is at most
+        ``max_yaw_sigma_rad``)."""
         for r in self._pending:
             if r.odom is None:
                 continue
@@ -477,6 +495,8 @@ class Estimator:
         yaw_sigma, position_sigma = _fit_sigmas(fit)
         if yaw_sigma > INIT_MAX_YAW_SIGMA_RAD and self._path_m < INIT_MAX_DISTANCE_M and not force:
             return  # heading not pinned down yet (straight path): keep flying on odometry
+        if force and yaw_sigma > max_yaw_sigma_rad:
+            return  # the ranges do not pin the heading: no alignment is better than a guess
         self.init_yaw_sigma_rad = yaw_sigma
         self.odom_to_world = fit.transform
         self._init_sigma_m = max(3.0 * position_sigma, 0.2)
@@ -584,11 +604,31 @@ class Estimator:
             self.mapper.rebuild(indices, poses, self.scans)
 
     def finish(self) -> None:
-        """End of the run: align with the world now if that has not happened yet (a short run
-        whose heading was never pinned down), then :meth:`settle_map`."""
+        """End of the run: align with the world now if that has not happened yet (a short run)
+        and the ranges pin the heading to ``FINAL_MAX_YAW_SIGMA_RAD`` — the keyframes are then
+        re-mapped in the world frame, as the in-flight alignment does — then
+        :meth:`settle_map`. Without an alignment the map and the trajectory stay in the
+        odometry frame (:attr:`map_frame` says which)."""
         if not self.initialised and self._kf_odom:
-            self._try_initialise(max(self._kf_odom), force=True)
+            self._try_initialise(
+                max(self._kf_odom), force=True, max_yaw_sigma_rad=FINAL_MAX_YAW_SIGMA_RAD
+            )
         self.settle_map()
+
+    @property
+    def map_frame(self) -> str:
+        """``"world"`` once aligned with the anchors, ``"odometry"`` before."""
+        return "world" if self.initialised else "odometry"
+
+    def keyframe_poses(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(indices, times s, poses (K, 3))`` of every keyframe in the map frame: the
+        graph's estimates once aligned, the odometry poses before."""
+        if self.initialised:
+            return self.graph.indices, self.graph.times(), self.graph.poses()
+        idx = np.array(sorted(self._kf_odom), dtype=np.int64)
+        times = np.array([self._kf_t[int(i)] for i in idx])
+        poses = np.array([self._kf_odom[int(i)] for i in idx]).reshape(-1, 3)
+        return idx, times, poses
 
     def settle_map(self) -> None:
         """Rebuild the map from the keyframe scans at the current (smoothed) estimates when any

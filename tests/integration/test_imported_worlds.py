@@ -36,8 +36,13 @@ def test_run_on_a_houseexpo_plan(tmp_path: Path):
     results = json.loads((out / "results.json").read_text())
     assert results["world"] == "houseexpo_two" and results["start"] == 3
     assert results["collisions"] == 0 and results["sim_time_s"] > 3.0
-    assert 0.0 < results["coverage"] <= 1.0
+    # 6 s are too short for the UWB alignment to pin the heading: the map and the estimated
+    # trajectory are written in the odometry frame, which the evaluator cannot judge
+    assert results["map_frame"] == "odometry"
+    assert results["coverage"] is None and results["completed"] is False
+    assert results["slam"]["map_precision"] is None
     assert (out / "map.pgm").stat().st_size > 0
+    assert (out / "trajectory_est.tum").stat().st_size > 0
 
 
 def test_bench_nav_on_a_generated_world(tmp_path: Path):
