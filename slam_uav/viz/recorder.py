@@ -14,15 +14,19 @@ Entity paths (DESIGN.md "Rerun recording")::
     world/obstacles/cylinders   Cylinders3D, e.g. persons (static)
     world/anchors               Points3D labelled with anchor ids (static)
     world/map/footprints        LineStrips3D, outline of every solid at floor level (static)
-    world/map/occupancy         GridMap, ROS occupancy values (-1, 0..100)
-    world/truth/uav             Transform3D of the true vehicle; ./body the airframe (static)
+    world/map/occupancy         GridMap, RGBA: known cells grey (free light .. occupied black),
+                                unknown transparent; cropped to the known cells
+    world/truth/uav             Transform3D of the true vehicle; ./body the airframe (static),
+                                ./marker a dot of constant screen size (static)
     world/truth/path            LineStrips3D
-    world/est/uav               Transform3D of the estimate; ./body the airframe (static)
+    world/est/uav               Transform3D of the estimate; ./body, ./marker (labelled "UAV")
     world/est/uav/lidar         Transform3D of the mount (static) + Points3D in the sensor frame
     world/est/path              LineStrips3D
     world/uwb/ranges            LineStrips3D tag -> anchors, green LOS, red NLOS
     world/nav/frontiers|path|goal  Points3D / LineStrips3D / Points3D at ``nav_z_m``
-    metrics/<name>              Scalars
+    metrics/<group>/<name>      Scalars, one plot per group (slam_uav.viz.metrics); a counter
+                                is plotted as metrics/<group>/<name>_per_s, its total kept
+                                under metrics/<total group>/<name>
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ from __future__ import annotations
 import datetime
 import os
 import uuid
+from collections import deque
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
@@ -40,6 +45,14 @@ import rerun as rr
 
 from slam_uav.io.atomic import commit, remove_quietly, temp_path_for
 from slam_uav.viz.blueprint import default_blueprint
+from slam_uav.viz.metrics import (
+    METRIC_GROUPS,
+    RATE_WINDOW_S,
+    MetricGroup,
+    metric_group,
+    metric_path,
+    total_path,
+)
 
 # RGBA colours.
 KIND_COLORS: dict[str, tuple[int, int, int, int]] = {
@@ -129,7 +142,11 @@ class NullRecorder:
         """
 
     def log_scalars(self, t: float, frame: int, values: Mapping[str, float]) -> None:
-        """One sample per named series, e.g. ``{"altitude_m": 1.2, "speed_mps": 0.4}``."""
+        """One sample per named series, e.g. ``{"altitude_m": 1.2, "speed_mps": 0.4}``.
+
+        The recorder files each name under its plot (:mod:`slam_uav.viz.metrics`): callers
+        pass flat names; cumulative counters (``uwb_ranges_rejected_*``) are plotted as rates.
+        """
 
     def log_occupancy(
         self,
@@ -142,8 +159,10 @@ class NullRecorder:
         """Occupancy grid, ROS ``nav_msgs/OccupancyGrid`` layout and values.
 
         ``grid_values[iy, ix]`` int8: -1 unknown, 0 free .. 100 occupied; row 0 is the row at
-        ``origin_xy_m[1]`` and ``origin_xy_m`` is the world position of cell (0, 0)'s outer
-        corner, m; ``resolution_m`` the cell side, m. Log it at a low rate (it is big).
+        ``origin_xy_m[1]`` (the lowest y) and ``origin_xy_m`` is the world position of cell
+        (0, 0)'s outer corner, m; ``resolution_m`` the cell side, m. Log it at a low rate (it
+        is big). The rerun recorder turns it into the viewer's image order (see
+        :func:`occupancy_image`).
         """
 
     def log_keyframes(self, t: float, frame: int, points_m: np.ndarray) -> None:
@@ -286,7 +305,11 @@ class RerunRecorder(NullRecorder):
         self._rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         self._log_airframe("world/truth/uav/body", arm_length_m, TRUTH_COLOR)
         self._log_airframe("world/est/uav/body", arm_length_m, EST_COLOR)
-        self._metric_paths: dict[str, str] = {}
+        self._log_marker("world/truth/uav/marker", TRUTH_COLOR, 5.0, None)
+        self._log_marker("world/est/uav/marker", EST_COLOR, 8.0, "UAV")
+        self._bounds: np.ndarray | None = None
+        self._extra_groups: list[MetricGroup] = []
+        self._counters: dict[str, deque[tuple[float, float]]] = {}
         self._poses: dict[str, _Series] = {}
         self._t, self._frame = 0.0, 0
         self._scalars: dict[str, _Series] = {}
@@ -306,7 +329,8 @@ class RerunRecorder(NullRecorder):
         self._log_anchors(anchors)
         bounds = _bounds_xy(boxes, cylinders)
         if bounds is not None:
-            self._rec.send_blueprint(default_blueprint(bounds))
+            self._bounds = bounds
+            self._send_blueprint()
 
     def set_lidar_mount(self, translation_m: Sequence[float]) -> None:
         self._rec.log(
@@ -360,12 +384,19 @@ class RerunRecorder(NullRecorder):
     def log_scalars(self, t: float, frame: int, values: Mapping[str, float]) -> None:
         self._stamp(t, frame)
         for name, value in values.items():
-            series = self._scalars.get(name)
-            if series is None:
-                series = self._scalars[name] = _Series(self._metric_path(name))
-            series.add(t, frame, (float(value),))
-            if series.full:
-                self._flush_scalars(series)
+            group = metric_group(name)
+            if group not in METRIC_GROUPS and group not in self._extra_groups:
+                self._extra_groups.append(group)
+                self._send_blueprint()
+            if not group.counter:
+                self._add_scalar(metric_path(name), t, frame, float(value))
+                continue
+            total = total_path(name)
+            if total is not None:
+                self._add_scalar(total, t, frame, float(value))
+            rate = self._counter_rate(name, t, float(value))
+            if rate is not None:
+                self._add_scalar(metric_path(name), t, frame, rate)
 
     def log_occupancy(
         self,
@@ -376,18 +407,23 @@ class RerunRecorder(NullRecorder):
         resolution_m: float,
     ) -> None:
         self._stamp(t, frame)
-        grid = np.ascontiguousarray(grid_values, dtype=np.int8)
-        height, width = grid.shape
+        image, corner = occupancy_image(grid_values, origin_xy_m, resolution_m)
+        if image.size == 0:  # nothing known yet
+            self._rec.log("world/map/occupancy", rr.Clear(recursive=False))
+            return
+        height, width = image.shape[:2]
         self._rec.log(
             "world/map/occupancy",
             rr.GridMap(
-                data=grid.tobytes(),  # -1 reads as 255, which the Rviz map colormap shows grey
+                data=image.tobytes(),
                 format=rr.components.ImageFormat(
-                    width=width, height=height, color_model="L", channel_datatype="U8"
+                    width=width, height=height, color_model="RGBA", channel_datatype="U8"
                 ),
                 cell_size=float(resolution_m),
-                translation=[float(origin_xy_m[0]), float(origin_xy_m[1]), 0.0],
-                colormap=rr.components.Colormap.RvizMap,
+                translation=[corner[0], corner[1], 0.0],
+                # Below 1 the viewer draws the map in its alpha-blended pass; at 1 (opaque
+                # pass) alpha is ignored and the transparent unknown cells come out black.
+                opacity=OCCUPANCY_OPACITY,
             ),
         )
 
@@ -504,11 +540,48 @@ class RerunRecorder(NullRecorder):
         for series in self._scalars.values():
             self._flush_scalars(series)
 
-    def _metric_path(self, name: str) -> str:
-        path = self._metric_paths.get(name)
-        if path is None:
-            path = self._metric_paths[name] = f"metrics/{name}"
-        return path
+    def _add_scalar(self, entity: str, t: float, frame: int, value: float) -> None:
+        series = self._scalars.get(entity)
+        if series is None:
+            series = self._scalars[entity] = _Series(entity)
+        series.add(t, frame, (value,))
+        if series.full:
+            self._flush_scalars(series)
+
+    def _counter_rate(self, name: str, t: float, total: float) -> float | None:
+        """Increase per second of a cumulative counter over the last ``RATE_WINDOW_S``.
+
+        ``None`` for the first sample (no interval yet); a counter that goes down (reset)
+        starts a new window.
+        """
+        window = self._counters.setdefault(name, deque())
+        if window and (total < window[-1][1] or t <= window[-1][0]):
+            window.clear()
+        window.append((t, total))
+        while len(window) > 2 and t - window[1][0] >= RATE_WINDOW_S:
+            window.popleft()
+        t0, v0 = window[0]
+        return (total - v0) / (t - t0) if t > t0 else None
+
+    def _send_blueprint(self) -> None:
+        self._rec.send_blueprint(default_blueprint(self._bounds, self._extra_groups))
+
+    def _log_marker(
+        self, entity: str, color: tuple[int, ...], radius_ui: float, label: str | None
+    ) -> None:
+        """A dot of constant screen size at the body origin, so the vehicle is found at any
+        zoom (the 0.24 m airframe is a few pixels in a whole-building view)."""
+        self._rec.log(
+            entity,
+            rr.Points3D(
+                [[0.0, 0.0, 0.0]],
+                radii=rr.components.Radius.ui_points(radius_ui),
+                colors=[color],
+                labels=None if label is None else [label],
+                show_labels=label is not None,
+            ),
+            static=True,
+        )
 
     def _log_airframe(self, entity: str, arm_m: float, color: tuple[int, ...]) -> None:
         """An X airframe (two crossed arms) and a red nose on +x, in the body frame (static)."""
@@ -582,6 +655,40 @@ class RerunRecorder(NullRecorder):
 
 
 # -- pure helpers (numpy only) -----------------------------------------------------------------
+
+OCCUPANCY_FREE_GREY = 235
+OCCUPANCY_OPACITY = 0.98
+"""Grey level of a free cell (value 0); occupied (100) is black, values between are a ramp."""
+
+
+def occupancy_image(
+    grid_values: np.ndarray, origin_xy_m: Sequence[float], resolution_m: float
+) -> tuple[np.ndarray, tuple[float, float]]:
+    """The ROS grid as the RGBA image a rerun ``GridMap`` draws where the cells are.
+
+    A ``GridMap``'s data is an image: row-major, its first row the image's top row, and its
+    ``translation`` places the image's *lower-left* corner (rerun 0.41 GridMap docs). A ROS
+    grid's row 0 is its lowest y, so the rows are reversed: image row ``r`` is grid row
+    ``h - 1 - r`` (of the crop). The grid is cropped to the bounding box of its known cells (an
+    all-unknown grid gives a ``(0, 0, 4)`` image); unknown cells are transparent, known ones
+    grey from :data:`OCCUPANCY_FREE_GREY` (free) to black (occupied), opaque.
+
+    Returns the ``(h, w, 4)`` uint8 image and the world position (m) of its lower-left corner.
+    """
+    grid = np.asarray(grid_values, dtype=np.int16)
+    origin = (float(origin_xy_m[0]), float(origin_xy_m[1]))
+    known = grid >= 0
+    rows, cols = np.flatnonzero(known.any(axis=1)), np.flatnonzero(known.any(axis=0))
+    if rows.size == 0:
+        return np.zeros((0, 0, 4), dtype=np.uint8), origin
+    iy0, iy1, ix0, ix1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+    crop = grid[iy0:iy1, ix0:ix1][::-1]  # image order: the highest y first
+    grey = np.rint(OCCUPANCY_FREE_GREY * (1.0 - np.clip(crop, 0, 100) / 100.0)).astype(np.uint8)
+    image = np.empty((*crop.shape, 4), dtype=np.uint8)
+    image[..., :3] = grey[..., None]
+    image[..., 3] = np.where(crop >= 0, 255, 0)
+    res = float(resolution_m)
+    return np.ascontiguousarray(image), (origin[0] + ix0 * res, origin[1] + iy0 * res)
 
 
 def _yaw_quaternions(yaw_rad: np.ndarray) -> np.ndarray:
