@@ -14,7 +14,7 @@ from pathlib import Path
 from slam_uav.errors import UserError
 from slam_uav.sim.airframe import quadrotor_urdf_text
 from slam_uav.sim.world_spec import load_world_spec
-from slam_uav.sim.world_urdf import world_urdf_text
+from slam_uav.sim.world_urdf import world_urdf_files
 
 WORLDS = Path(__file__).resolve().parent.parent / "worlds"
 
@@ -28,9 +28,10 @@ def main(argv: list[str] | None = None) -> int:
     targets: list[tuple[Path, str]] = [(args.worlds_dir / "quadrotor.urdf", quadrotor_urdf_text())]
     for spec_path in sorted(args.worlds_dir.glob("*.yaml")):
         try:
-            targets.append(
-                (spec_path.with_suffix(".urdf"), world_urdf_text(load_world_spec(spec_path)))
-            )
+            urdf_text, meshes = world_urdf_files(load_world_spec(spec_path))
+            # a large world's wall meshes first (none for the shipped worlds), then its URDF
+            targets += [(args.worlds_dir / name, obj) for name, obj in meshes.items()]
+            targets.append((spec_path.with_suffix(".urdf"), urdf_text))
         except UserError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2

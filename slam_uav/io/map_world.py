@@ -13,7 +13,10 @@ rectangles of the first and the tall ones of the second kept (overlapping where 
 and whatever they miss covered by row runs; the union of the boxes is the solid skin, cell for
 cell. A rectangle thicker than 1 m (the spec's limit) is cut into
 strips; a square one into two halves (a wall needs a length). A 60 m x 60 m office at 0.1 m is
-a few hundred boxes.
+a few hundred boxes; a real robot's SLAM map of that size (ragged walls, speckle, glimpsed
+rooms) about ten thousand, which reach pybullet as a few wall meshes
+(:mod:`slam_uav.sim.world_urdf`). Speckle is kept: an isolated occupied or unknown cell is a
+0.1 m post the vehicle must avoid, as the map says.
 
 An optional ``width``/``height`` (pixels) in the YAML, not part of map_server's format, is
 checked against the image. Frame: world xy = map xy (REP-103), metres; cell (0, 0)'s lower-left

@@ -12,7 +12,9 @@ Every spec returned has a URDF pybullet can load: shipped worlds (and spec files
 beside them) keep their committed one; for the others the URDF is generated from the spec
 into :func:`urdf_cache_dir`, under a name holding the SHA-256 of its text, written atomically
 (temporary name, then rename), so concurrent workers of a sweep can all load the world from its
-path string. Imports are remembered per process (keyed by the file's path, size and
+path string. A large world's wall meshes (OBJ files, see :mod:`slam_uav.sim.world_urdf`) are
+written beside its URDF first, each under a name holding its own SHA-256, so a URDF on disk
+always finds its meshes. Imports are remembered per process (keyed by the file's path, size and
 modification time), since a sweep resolves the same world once per run.
 """
 
@@ -34,7 +36,7 @@ from slam_uav.sim.world_spec import (
     load_world_spec,
     worlds_dir,
 )
-from slam_uav.sim.world_urdf import world_urdf_text
+from slam_uav.sim.world_urdf import world_urdf_files
 
 WORLD_FILE_SUFFIXES = (".yaml", ".yml", ".json")
 _NAME = re.compile(r"^[a-z][a-z0-9_]*$")
@@ -117,10 +119,10 @@ def urdf_cache_dir() -> Path:
 
 def ensure_urdf(spec: WorldSpec) -> Path:
     """The URDF ``spec`` loads from; generated into :func:`urdf_cache_dir` (and set on the
-    spec) when the spec has no committed one."""
+    spec, with its mesh files if any) when the spec has no committed one."""
     if spec.urdf_file.is_file():
         return spec.urdf_file
-    text = world_urdf_text(spec)
+    text, meshes = world_urdf_files(spec)
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
     folder = urdf_cache_dir()
     path = folder / f"{spec.name}-{digest}.urdf"
@@ -129,6 +131,9 @@ def ensure_urdf(spec: WorldSpec) -> Path:
             folder.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise UserError(f"cannot create the URDF cache {folder}: {exc.strerror}") from None
+        for name, obj in meshes.items():  # before the URDF that names them
+            if not (folder / name).is_file():
+                atomic_write_text(folder / name, obj)
         atomic_write_text(path, text)
     spec.use_urdf(path)
     return path

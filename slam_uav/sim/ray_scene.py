@@ -11,17 +11,25 @@ Bullet's own quantized triangle BVH behind it: the same cast costs 0.86 ms (1.4 
 The copy is taken from the *loaded* bodies' collision shapes (``getCollisionShapeData``,
 ``getMeshData``), so it is the geometry the physics uses: boxes become their 12 exact
 triangles, convex meshes (pybullet loads URDF cylinders as 32-sided convex hulls) their hull
-triangles. Only static bodies can be mirrored, and the vehicle is never in the copy, which is
-what the sensors' ray mask asks for anyway. Frames: vertices are in the world frame, m.
+triangles, and the concave wall meshes of a large world (links ``walls_<ix>_<iy>``, see
+:mod:`slam_uav.sim.world_urdf`; ``getMeshData`` has no vertices for a concave mesh and prints
+``?`` on stdout) the triangles of the OBJ file pybullet loaded them from. A scene of more than
+:data:`MAX_TRIANGLES_PER_MESH` triangles is split into several meshes (Bullet's quantized
+triangle BVH indexes at most 2**21 triangles per mesh). Only static bodies can be mirrored,
+and the vehicle is never in the copy, which is what the sensors' ray mask asks for anyway.
+Frames: vertices are in the world frame, m.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 import pybullet as p
 from scipy.spatial import ConvexHull
+
+from slam_uav.sim.world_urdf import is_wall_mesh_link
 
 _BOX_CORNERS = np.array(
     [[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float
@@ -38,6 +46,29 @@ _BOX_TRIANGLES = np.array(
     ],
     dtype=np.int64,
 )  # fmt: skip
+
+
+MAX_TRIANGLES_PER_MESH = 1 << 20
+"""At most this many triangles in one ray-scene mesh (half of Bullet's per-mesh index range)."""
+
+
+def read_obj_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """``(vertices (V, 3), triangles (T, 3) 0-based)`` of a triangulated Wavefront OBJ file
+    (``v x y z`` and ``f a b c`` lines, 1-based indices without ``/`` parts, as
+    :mod:`slam_uav.sim.world_urdf` writes them)."""
+    text = Path(path).read_text()
+    v_rows: list[str] = []
+    f_rows: list[str] = []
+    for line in text.splitlines():
+        if line.startswith("v "):
+            v_rows.append(line[2:])
+        elif line.startswith("f "):
+            f_rows.append(line[2:])
+    verts = np.array(" ".join(v_rows).split(), dtype=float).reshape(-1, 3)
+    tris = np.array(" ".join(f_rows).split(), dtype=np.int64).reshape(-1, 3) - 1
+    if len(tris) and (tris.min() < 0 or tris.max() >= len(verts)):
+        raise ValueError(f"mesh {path}: face indices out of range")
+    return verts, tris
 
 
 def _rotation(quat_xyzw: Sequence[float]) -> np.ndarray:
@@ -62,9 +93,14 @@ def _shape_triangles(
     if geom == p.GEOM_BOX:
         return _BOX_CORNERS * (0.5 * np.asarray(dims, dtype=float)), _BOX_TRIANGLES
     if geom == p.GEOM_MESH:
-        _, verts = p.getMeshData(body, link, physicsClientId=client)
         if any(d != 1.0 for d in dims):  # whether getMeshData applies the scale is unclear
             raise ValueError(f"body {body} link {link}: scaled meshes are not mirrored")
+        if link >= 0:
+            name = p.getJointInfo(body, link, physicsClientId=client)[12].decode()
+            if is_wall_mesh_link(name):  # concave: the triangles of the file it came from
+                filename = shape[4].decode() if isinstance(shape[4], bytes) else str(shape[4])
+                return read_obj_mesh(filename)
+        _, verts = p.getMeshData(body, link, physicsClientId=client)
         v = np.asarray(verts, dtype=float).reshape(-1, 3)
         if len(v) < 4:
             raise ValueError(f"body {body} link {link}: mesh without vertices to mirror")
@@ -106,17 +142,27 @@ class RayScene:
         self.vertex_count = len(vertices)
         self.triangle_count = len(triangles)
         self.client = p.connect(p.DIRECT)
+        self.mesh_count = 0
         try:
-            shape = p.createCollisionShape(
-                p.GEOM_MESH,
-                vertices=vertices.tolist(),
-                indices=triangles.ravel().tolist(),
-                flags=p.GEOM_FORCE_CONCAVE_TRIMESH,
-                physicsClientId=self.client,
-            )
-            if shape < 0:
-                raise RuntimeError("pybullet could not build the ray-scene mesh")
-            p.createMultiBody(0.0, shape, physicsClientId=self.client)
+            parts = [(vertices, triangles)]  # one mesh, as given, unless it is too big
+            if len(triangles) > MAX_TRIANGLES_PER_MESH:
+                parts = []
+                for first in range(0, len(triangles), MAX_TRIANGLES_PER_MESH):
+                    part = triangles[first : first + MAX_TRIANGLES_PER_MESH]
+                    used, local = np.unique(part.ravel(), return_inverse=True)
+                    parts.append((vertices[used], local.reshape(-1, 3)))
+            for part_v, part_t in parts:
+                shape = p.createCollisionShape(
+                    p.GEOM_MESH,
+                    vertices=part_v.tolist(),
+                    indices=part_t.ravel().tolist(),
+                    flags=p.GEOM_FORCE_CONCAVE_TRIMESH,
+                    physicsClientId=self.client,
+                )
+                if shape < 0:
+                    raise RuntimeError("pybullet could not build the ray-scene mesh")
+                p.createMultiBody(0.0, shape, physicsClientId=self.client)
+                self.mesh_count += 1
         except BaseException:
             p.disconnect(self.client)
             raise
