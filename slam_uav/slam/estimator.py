@@ -68,10 +68,12 @@ INIT_MAX_YAW_SIGMA_RAD = 0.005
 """The alignment is accepted once its heading sigma is below this (a turn or a longer path),"""
 INIT_MAX_DISTANCE_M = 8.0
 """or, failing that, after this much odometry path."""
-FINAL_MAX_YAW_SIGMA_RAD = 0.01
+FINAL_MAX_YAW_SIGMA_RAD = math.radians(1.0)
 """A run that ends before the in-flight alignment is aligned at the end only if the ranges
-pin its heading this well (0.57 deg: 10 cm at 10 m); otherwise its map stays in the odometry
-frame and says so, rather than sitting in the world at a guessed heading."""
+pin its heading this well (1 deg: 17 cm at 10 m); otherwise its map stays in the odometry
+frame and says so, rather than sitting in the world at a guessed heading. Measured: 3 m of
+path in the small world gives 0.67-0.68 deg (true errors 0.3-1.1 deg); 0.3-0.5 m after
+take-off in an open room 18-40 deg (true error 11 deg, the map visibly rotated)."""
 COVARIANCE_EVERY = 5
 """Keyframes between marginal covariance refreshes (for the range gate and the planner)."""
 
