@@ -8,16 +8,22 @@ regenerates the files on purpose::
 
     SLAM_UAV_UPDATE_GOLDEN=1 python3 -m pytest -q tests/golden
 
-Exact comparison holds on one machine kind with the pinned wheels (pybullet, gtsam, kiss-icp,
-open3d): floating-point results are deterministic run to run (tests/integration), not across
-CPU instruction sets.
+Exact comparison holds on one machine with the pinned wheels: floating-point results are
+deterministic run to run (tests/integration), not across CPUs whose SIMD features differ
+(numpy and the native libraries pick their kernels at run time; runs of commit 0b5ef97 on
+the machine these files were made on do not reproduce the navigation tables an earlier
+session measured at 0b5ef97). So
+``MACHINE.json`` records what the files were made on, and on a machine with other CPU
+features or library versions the cases skip with that reason instead of failing.
 """
 
 from __future__ import annotations
 
 import hashlib
+import importlib.metadata
 import json
 import os
+import platform
 from pathlib import Path
 from typing import Any
 
@@ -42,6 +48,20 @@ MACHINE_KEYS = {"version", "commit", "wall_time_s", "real_time_factor", "timing"
 MACHINE_SLAM_KEYS = {"isam_update_ms_median", "isam_update_ms_p95", "scan_ms_median", "scan_ms_p95"}
 MACHINE_NAV_KEYS = {"plan_ms_median", "plan_ms_p95"}
 COMPARED_FILES = ("trajectory_gt.tum", "trajectory_est.tum")
+
+
+NATIVE = ("numpy", "scipy", "pybullet", "gtsam", "kiss-icp", "open3d")
+
+
+def machine_signature() -> dict[str, Any]:
+    """What decides the floating-point results besides the code: CPU features, libraries."""
+    from numpy._core._multiarray_umath import __cpu_features__
+
+    return {
+        "machine": platform.machine(),
+        "cpu_features": sorted(k for k, on in __cpu_features__.items() if on),
+        "packages": {name: importlib.metadata.version(name) for name in NATIVE},
+    }
 
 
 def method_results(results: dict[str, Any]) -> dict[str, Any]:
@@ -74,8 +94,12 @@ def check_or_update(case: str, folder: Path) -> None:
             old.unlink()
         for name, text in got.items():
             (golden / name).write_text(text)
+        (HERE / "MACHINE.json").write_text(json.dumps(machine_signature(), indent=1) + "\n")
         return
     assert golden.is_dir(), f"no golden files for {case}: run with SLAM_UAV_UPDATE_GOLDEN=1"
+    made_on = json.loads((HERE / "MACHINE.json").read_text())
+    if made_on != machine_signature():
+        pytest.skip("golden files were made on another CPU or library set (MACHINE.json)")
     expected = {p.name: p.read_text() for p in golden.iterdir()}
     assert sorted(got) == sorted(expected)
     for name in expected:
