@@ -1,6 +1,6 @@
 """Import speed of a 60 m x 60 m map_server map at 0.1 m (the issue's budget: < 5 s).
 
-The map is a generated floor plan (:func:`slam_uav.sim.floorplan.generate_floor_plan`, 60 m x
+The map is a generated floor plan (:func:`slam_uav.world.floorplan.generate_floor_plan`, 60 m x
 60 m, seed ``--seed``, ``--obstacles`` obstacles: rooms, a corridor, doors, islands, persons,
 cubes and barriers at any angle) rasterised at the LIDAR plane
 at 0.1 m and written as PGM + YAML (map_server conventions), so it looks like a map a ROS user
@@ -10,7 +10,7 @@ runs in fresh caches (the per-process import memo is cleared), then one pybullet
 world. Also the shared HouseExpo plan when ../shared/datasets is present. Prints the figures
 and the commit.
 
-``--slam-like`` times instead a synthetic SLAM-made map (:mod:`slam_uav.sim.slam_like_map`:
+``--slam-like`` times instead a synthetic SLAM-made map (:mod:`slam_uav.world.slam_like_map`:
 54 m x 59 m at 0.1 m, ragged walls, speckle, glimpsed rooms, unknown outside; seed
 ``--seed``), the kind of map that crashed pybullet (issue 13 D): import, pybullet load (wall
 meshes), the ray scene built from it, and with ``--mission S`` one
@@ -36,15 +36,15 @@ from pathlib import Path
 import numpy as np
 import pybullet as p
 
-from slam_uav.eval.truth_map import truth_raster
 from slam_uav.io import world_source
 from slam_uav.io.map_server import write_map
 from slam_uav.mission import git_commit
-from slam_uav.sim.floorplan import generate_floor_plan
 from slam_uav.sim.ray_scene import RayScene
-from slam_uav.sim.slam_like_map import slam_like_map
 from slam_uav.sim.world import load_world
-from slam_uav.sim.world_urdf import wall_meshes
+from slam_uav.world.floorplan import generate_floor_plan
+from slam_uav.world.slam_like_map import slam_like_map
+from slam_uav.world.truth_map import truth_raster
+from slam_uav.world.world_urdf import wall_meshes
 
 HOUSEEXPO = (
     Path(__file__).resolve().parents[2]

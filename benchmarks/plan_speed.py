@@ -20,13 +20,13 @@ import numpy as np
 from scipy import ndimage
 
 from slam_uav.config import GridConfig, TargetConfig
-from slam_uav.eval.truth_map import reachable_free, truth_raster
 from slam_uav.grid import OccupancyGrid
 from slam_uav.mission import git_commit
 from slam_uav.nav.base import NavInput
 from slam_uav.nav.target import TargetPlanner
-from slam_uav.sim.world_spec import load_world_spec
 from slam_uav.types import Pose2
+from slam_uav.world.truth_map import reachable_free, truth_raster
+from slam_uav.world.world_spec import load_world_spec
 
 
 def explored_grid(raster, reachable, centre_xy, radius_m) -> OccupancyGrid:

@@ -28,7 +28,7 @@ from slam_uav.config import Config
 from slam_uav.mission import git_commit, run_mission
 from slam_uav.sim.quadrotor import Quadrotor
 from slam_uav.sim.simulator import Simulator
-from slam_uav.sim.world_spec import load_world_spec
+from slam_uav.world.world_spec import load_world_spec
 
 
 def hover_speed(sim: Simulator) -> np.ndarray:

@@ -17,7 +17,7 @@ import numpy as np
 
 from slam_uav.config import Config
 from slam_uav.mission import Mission, git_commit
-from slam_uav.sim.world_spec import load_world_spec
+from slam_uav.world.world_spec import load_world_spec
 
 
 def main() -> int:

@@ -56,8 +56,8 @@ def worlds_cmd(
     if describe is not None:
         _describe_world(describe, write_spec)
         return
-    from slam_uav.eval.truth_map import free_area_m2
-    from slam_uav.sim.world_spec import list_world_names, load_world_spec
+    from slam_uav.world.truth_map import free_area_m2
+    from slam_uav.world.world_spec import list_world_names, load_world_spec
 
     table = Table(title="slam_uav worlds")
     for col in ("name", "free area m²", "obstacles", "anchors", "starts", "tour m"):
@@ -77,10 +77,10 @@ def worlds_cmd(
 
 def _describe_world(world: str, write_spec: Path | None) -> None:
     """Print what ``world`` was built into; write its spec YAML to ``write_spec`` if given."""
-    from slam_uav.eval.truth_map import free_area_m2
     from slam_uav.io.world_source import resolve_world, world_kind
     from slam_uav.io.world_source import write_spec as write
-    from slam_uav.sim.world_completion import PASSAGE_CLEARANCE_M, navigable_space
+    from slam_uav.world.truth_map import free_area_m2
+    from slam_uav.world.world_completion import PASSAGE_CLEARANCE_M, navigable_space
 
     kind = world_kind(world)
     spec = resolve_world(world)
@@ -119,7 +119,7 @@ def worlds_generate_cmd(
 ) -> None:
     """A procedural multi-room floor plan (rooms, doors, corridors, islands, obstacles)."""
     from slam_uav.io.world_source import write_spec
-    from slam_uav.sim.floorplan import generate_floor_plan
+    from slam_uav.world.floorplan import generate_floor_plan
 
     spec = generate_floor_plan(seed, area, obstacles, name=_world_name_of(out))
     write_spec(spec, out)
@@ -383,7 +383,7 @@ def bench_nav_cmd(
     from slam_uav.bench.store import RunSpec
     from slam_uav.io.world_source import materialize_world_list, parse_world_list, resolve_world
     from slam_uav.mission import PLANNERS, prepare_output_dir
-    from slam_uav.sim.world_spec import START_COUNT
+    from slam_uav.world.world_spec import START_COUNT
 
     entries = parse_world_list(worlds)
     specs_by_world = {w: resolve_world(w) for w in entries if isinstance(w, str)}

@@ -53,12 +53,6 @@ from slam_uav.eval.collisions import CollisionCounter
 from slam_uav.eval.map_quality import coverage as map_coverage
 from slam_uav.eval.slam_metrics import slam_block
 from slam_uav.eval.trajectory import TrajectoryLog, path_length_m
-from slam_uav.eval.truth_map import (
-    clearance_field,
-    min_clearance_along,
-    reachable_free,
-    truth_raster,
-)
 from slam_uav.io.atomic import atomic_write_text
 from slam_uav.io.map_server import write_map
 from slam_uav.io.tum import write_tum
@@ -73,10 +67,16 @@ from slam_uav.sim.altitude_filter import AltitudeFilter
 from slam_uav.sim.controller import FlightController, FlightState
 from slam_uav.sim.rate import RateTimer
 from slam_uav.sim.simulator import Simulator, StepOutput
-from slam_uav.sim.world_spec import WorldSpec
 from slam_uav.slam.estimator import Estimator
 from slam_uav.types import Pose2, PoseEstimate, PositionCommand, Setpoint, VelocityCommand
 from slam_uav.viz.recorder import NullRecorder, RerunRecorder
+from slam_uav.world.truth_map import (
+    clearance_field,
+    min_clearance_along,
+    reachable_free,
+    truth_raster,
+)
+from slam_uav.world.world_spec import WorldSpec
 
 PLANNERS = ("wall", "explore", "target")
 NAVS = ("tour", *PLANNERS)

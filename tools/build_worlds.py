@@ -13,8 +13,8 @@ from pathlib import Path
 
 from slam_uav.errors import UserError
 from slam_uav.sim.airframe import quadrotor_urdf_text
-from slam_uav.sim.world_spec import load_world_spec
-from slam_uav.sim.world_urdf import world_urdf_files
+from slam_uav.world.world_spec import load_world_spec
+from slam_uav.world.world_urdf import world_urdf_files
 
 WORLDS = Path(__file__).resolve().parent.parent / "worlds"
 

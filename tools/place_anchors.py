@@ -4,7 +4,7 @@
     python tools/place_anchors.py map1 map2 --write   # also rewrite the specs' anchors: block
 
 For each world, the spec's current anchors are kept (ids unchanged) and wall-mounted anchors are
-added greedily by :func:`slam_uav.sim.anchor_placement.place_anchors` on a 0.5 m grid of the
+added greedily by :func:`slam_uav.world.anchor_placement.place_anchors` on a 0.5 m grid of the
 free space reachable from start 0, tag at 1.05 m. ``--write`` replaces only the ``anchors:``
 block of ``worlds/<name>.yaml`` (ids 0..K-1); every other byte of the file stays as it is.
 """
@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from slam_uav.errors import UserError
-from slam_uav.sim.anchor_placement import Coverage, coverage, place_anchors
-from slam_uav.sim.world_spec import load_world_spec
+from slam_uav.world.anchor_placement import Coverage, coverage, place_anchors
+from slam_uav.world.world_spec import load_world_spec
 
 WORLDS = Path(__file__).resolve().parent.parent / "worlds"
 

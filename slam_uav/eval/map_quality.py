@@ -4,7 +4,7 @@ Both maps are ``[row = y, col = x]`` with the world position (m) of cell (0, 0)'
 corner as origin; they may differ in origin, extent and resolution. Cells are compared by
 world position: a cell of one map is looked up in the other at the cell holding its centre
 (nearest-cell resampling; exact one-to-one when both share a lattice, as grids from
-:mod:`slam_uav.grid` and :func:`~slam_uav.eval.truth_map.truth_raster` at 0.05 m do). A cell
+:mod:`slam_uav.grid` and :func:`~slam_uav.world.truth_map.truth_raster` at 0.05 m do). A cell
 that falls outside the other map counts as unknown / not occupied there.
 
 Estimated values are ROS values: -1 unknown, 0..100 occupancy. A cell is *occupied* at
@@ -18,7 +18,7 @@ import numpy as np
 from scipy import ndimage
 
 from slam_uav.config import GridConfig
-from slam_uav.eval.truth_map import TruthRaster, reachable_free
+from slam_uav.world.truth_map import TruthRaster, reachable_free
 
 _GRID_DEFAULTS = GridConfig()
 OCCUPIED_MIN = round(100 * _GRID_DEFAULTS.occupied_threshold)
@@ -48,7 +48,7 @@ def map_precision_recall(
 
     ``grid_values`` int8 ``[row = y, col = x]``, ``grid_origin`` world m of its cell (0, 0)'s
     lower-left corner, ``grid_res`` m per cell. ``reachable`` may pass a precomputed
-    :func:`~slam_uav.eval.truth_map.reachable_free` mask of ``truth`` for ``start_xy``.
+    :func:`~slam_uav.world.truth_map.reachable_free` mask of ``truth`` for ``start_xy``.
     """
     values = np.asarray(grid_values)
     est_occupied = values >= occupied_min

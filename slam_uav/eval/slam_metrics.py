@@ -21,9 +21,9 @@ from scipy.spatial.transform import Rotation
 from slam_uav.eval.map_quality import coverage, map_precision_recall
 from slam_uav.eval.trajectory import TrajectoryLog
 from slam_uav.eval.trajectory_metrics import ate_rmse, position_errors, rpe
-from slam_uav.eval.truth_map import TruthRaster
 from slam_uav.slam import se2
 from slam_uav.slam.estimator import Estimator
+from slam_uav.world.truth_map import TruthRaster
 
 RPE_DELTA_M = 1.0
 """RPE is the RMSE of the displacement error over every 1 m of true travel."""

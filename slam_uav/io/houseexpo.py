@@ -27,8 +27,8 @@ import numpy as np
 
 from slam_uav.errors import UserError
 from slam_uav.io.text_file import read_user_text
-from slam_uav.sim.world_completion import complete_world
-from slam_uav.sim.world_spec import Wall, WorldSpec
+from slam_uav.world.world_completion import complete_world
+from slam_uav.world.world_spec import Wall, WorldSpec
 
 WALL_THICKNESS_M = 0.1
 MIN_AREA_M2 = 1.0

@@ -15,7 +15,7 @@ cell. A rectangle thicker than 1 m (the spec's limit) is cut into
 strips; a square one into two halves (a wall needs a length). A 60 m x 60 m office at 0.1 m is
 a few hundred boxes; a real robot's SLAM map of that size (ragged walls, speckle, glimpsed
 rooms) about ten thousand, which reach pybullet as a few wall meshes
-(:mod:`slam_uav.sim.world_urdf`). Speckle is kept: an isolated occupied or unknown cell is a
+(:mod:`slam_uav.world.world_urdf`). Speckle is kept: an isolated occupied or unknown cell is a
 0.1 m post the vehicle must avoid, as the map says.
 
 An optional ``width``/``height`` (pixels) in the YAML, not part of map_server's format, is
@@ -34,8 +34,8 @@ from scipy import ndimage
 
 from slam_uav.errors import UserError
 from slam_uav.io.map_server import read_map, read_map_yaml
-from slam_uav.sim.world_completion import complete_world
-from slam_uav.sim.world_spec import Wall, WorldSpec
+from slam_uav.world.world_completion import complete_world
+from slam_uav.world.world_spec import Wall, WorldSpec
 
 SKIN_CELLS = 2
 MAX_THICKNESS_M = 1.0

@@ -12,7 +12,7 @@ Every spec returned has a URDF pybullet can load: shipped worlds (and spec files
 beside them) keep their committed one; for the others the URDF is generated from the spec
 into :func:`urdf_cache_dir`, under a name holding the SHA-256 of its text, written atomically
 (temporary name, then rename), so concurrent workers of a sweep can all load the world from its
-path string. A large world's wall meshes (OBJ files, see :mod:`slam_uav.sim.world_urdf`) are
+path string. A large world's wall meshes (OBJ files, see :mod:`slam_uav.world.world_urdf`) are
 written beside its URDF first, each under a name holding its own SHA-256, so a URDF on disk
 always finds its meshes. Imports are remembered per process (keyed by the file's path, size and
 modification time), since a sweep resolves the same world once per run.
@@ -30,13 +30,13 @@ import yaml
 
 from slam_uav.errors import UserError
 from slam_uav.io.atomic import atomic_write_text
-from slam_uav.sim.world_spec import (
+from slam_uav.world.world_spec import (
     WorldSpec,
     list_world_names,
     load_world_spec,
     worlds_dir,
 )
-from slam_uav.sim.world_urdf import world_urdf_files
+from slam_uav.world.world_urdf import world_urdf_files
 
 WORLD_FILE_SUFFIXES = (".yaml", ".yml", ".json")
 _NAME = re.compile(r"^[a-z][a-z0-9_]*$")
@@ -146,7 +146,7 @@ def world_label(name_or_path: str) -> str:
 
 
 def is_shipped(spec: WorldSpec) -> bool:
-    """True for a world of :func:`slam_uav.sim.world_spec.worlds_dir`."""
+    """True for a world of :func:`slam_uav.world.world_spec.worlds_dir`."""
     src = spec.source_path
     return src is not None and src.parent == worlds_dir().resolve()
 
@@ -226,7 +226,7 @@ def materialize_world_list(entries: list[str | tuple[int, int]], folder: Path) -
     :data:`GENERATED_OBSTACLES`) and written into ``folder/worlds`` so that worker processes
     load them by path; a file already holding the same spec is left as is. Order kept,
     duplicates dropped."""
-    from slam_uav.sim.floorplan import generate_floor_plan
+    from slam_uav.world.floorplan import generate_floor_plan
 
     out: list[str] = []
     for entry in entries:

@@ -12,7 +12,7 @@ The copy is taken from the *loaded* bodies' collision shapes (``getCollisionShap
 ``getMeshData``), so it is the geometry the physics uses: boxes become their 12 exact
 triangles, convex meshes (pybullet loads URDF cylinders as 32-sided convex hulls) their hull
 triangles, and the concave wall meshes of a large world (links ``walls_<ix>_<iy>``, see
-:mod:`slam_uav.sim.world_urdf`; ``getMeshData`` has no vertices for a concave mesh and prints
+:mod:`slam_uav.world.world_urdf`; ``getMeshData`` has no vertices for a concave mesh and prints
 ``?`` on stdout) the triangles of the OBJ file pybullet loaded them from. A scene of more than
 :data:`MAX_TRIANGLES_PER_MESH` triangles is split into several meshes (Bullet's quantized
 triangle BVH indexes at most 2**21 triangles per mesh). Only static bodies can be mirrored,
@@ -29,7 +29,7 @@ import numpy as np
 import pybullet as p
 from scipy.spatial import ConvexHull
 
-from slam_uav.sim.world_urdf import is_wall_mesh_link
+from slam_uav.world.world_urdf import is_wall_mesh_link
 
 _BOX_CORNERS = np.array(
     [[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float
@@ -55,7 +55,7 @@ MAX_TRIANGLES_PER_MESH = 1 << 20
 def read_obj_mesh(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     """``(vertices (V, 3), triangles (T, 3) 0-based)`` of a triangulated Wavefront OBJ file
     (``v x y z`` and ``f a b c`` lines, 1-based indices without ``/`` parts, as
-    :mod:`slam_uav.sim.world_urdf` writes them)."""
+    :mod:`slam_uav.world.world_urdf` writes them)."""
     text = Path(path).read_text()
     v_rows: list[str] = []
     f_rows: list[str] = []

@@ -27,7 +27,7 @@ from slam_uav.config import LidarConfig
 from slam_uav.sim.lidar import Lidar
 from slam_uav.sim.ray_scene import RayScene
 from slam_uav.sim.world import load_world
-from slam_uav.sim.world_spec import WorldSpec
+from slam_uav.world.world_spec import WorldSpec
 
 
 class RayWorker:

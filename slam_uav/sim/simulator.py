@@ -34,8 +34,8 @@ from slam_uav.sim.ray_worker import RayWorker
 from slam_uav.sim.sonar import Sonar
 from slam_uav.sim.uwb import UwbRadio
 from slam_uav.sim.world import load_world
-from slam_uav.sim.world_spec import WorldSpec, worlds_dir
 from slam_uav.types import Altitude, GroundTruth, ImuSample, LidarScan, UwbEpoch
+from slam_uav.world.world_spec import WorldSpec, worlds_dir
 
 
 @dataclass(frozen=True, slots=True)

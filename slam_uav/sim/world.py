@@ -3,7 +3,7 @@
 The URDF is generated offline (``python tools/build_worlds.py``) and read here as is; the
 world body is fixed-base and static. Its base link (index -1) is the floor, so a contact or
 ray hit on the world body can be classified by its link index. A large world's walls are a few
-concave mesh links named ``walls_<ix>_<iy>`` (see :mod:`slam_uav.sim.world_urdf`); its link
+concave mesh links named ``walls_<ix>_<iy>`` (see :mod:`slam_uav.world.world_urdf`); its link
 count is checked before pybullet parses the file (:func:`check_world_links`), since pybullet
 crashes without a word on bodies of many thousand links.
 """
@@ -16,8 +16,8 @@ from pathlib import Path
 import pybullet as p
 
 from slam_uav.errors import UserError
-from slam_uav.sim.world_spec import WorldSpec
-from slam_uav.sim.world_urdf import check_world_links, world_link_names
+from slam_uav.world.world_spec import WorldSpec
+from slam_uav.world.world_urdf import check_world_links, world_link_names
 
 FLOOR_LINK_INDEX = -1
 

@@ -7,9 +7,9 @@ import pytest
 
 from slam_uav.config import GridConfig
 from slam_uav.eval.map_quality import coverage, map_precision_recall, observable_walls
-from slam_uav.eval.truth_map import TruthRaster, reachable_free, truth_raster
 from slam_uav.grid import OccupancyGrid
-from slam_uav.sim.world_spec import WorldSpec
+from slam_uav.world.truth_map import TruthRaster, reachable_free, truth_raster
+from slam_uav.world.world_spec import WorldSpec
 
 START = (1.0, 1.0)
 RES = 0.05

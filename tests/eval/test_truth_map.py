@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from slam_uav.eval.truth_map import (
+from slam_uav.world.truth_map import (
     TruthRaster,
     clearance_field,
     free_area_m2,
@@ -14,7 +14,7 @@ from slam_uav.eval.truth_map import (
     sample_polyline,
     truth_raster,
 )
-from slam_uav.sim.world_spec import WorldSpec, load_world_spec
+from slam_uav.world.world_spec import WorldSpec, load_world_spec
 
 PROOF_RESOLUTION_M = 0.02  # fine raster: the clearance lower bound loses <= 0.03 m
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from slam_uav.config import load_config
 from slam_uav.mission import Mission
-from slam_uav.sim.world_spec import load_world_spec
+from slam_uav.world.world_spec import load_world_spec
 
 
 def test_corridor_start_aligns_heading_and_position():

@@ -12,7 +12,7 @@ from slam_uav import mission as mission_mod
 from slam_uav.config import load_config
 from slam_uav.errors import UserError
 from slam_uav.mission import Mission
-from slam_uav.sim.world_spec import load_world_spec
+from slam_uav.world.world_spec import load_world_spec
 
 
 def run(nav: str, seed: int = 0, *overrides: str):

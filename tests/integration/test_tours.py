@@ -5,9 +5,9 @@ from __future__ import annotations
 import pytest
 
 from slam_uav.config import Config
-from slam_uav.eval.truth_map import min_clearance_along, truth_raster
 from slam_uav.mission import Mission, tour_waypoints
-from slam_uav.sim.world_spec import load_world_spec
+from slam_uav.world.truth_map import min_clearance_along, truth_raster
+from slam_uav.world.world_spec import load_world_spec
 
 WORLDS = ("small", "map1", "map2")
 

@@ -10,7 +10,7 @@ import pytest
 
 from slam_uav.errors import UserError
 from slam_uav.io.houseexpo import import_houseexpo, signed_area_m2
-from slam_uav.sim.world_completion import START_CLEARANCE_M, navigable_space
+from slam_uav.world.world_completion import START_CLEARANCE_M, navigable_space
 
 ROOT = Path(__file__).resolve().parents[2]
 SHARED_PLAN = (

@@ -19,7 +19,7 @@ from slam_uav.io.map_world import (
     skin,
     solid_cells,
 )
-from slam_uav.sim.world_completion import navigable_space
+from slam_uav.world.world_completion import navigable_space
 
 
 def two_rooms(rows: int = 40, cols: int = 70) -> np.ndarray:

@@ -16,9 +16,9 @@ from slam_uav.io.world_source import (
     world_label,
     write_spec,
 )
-from slam_uav.sim.floorplan import generate_floor_plan
 from slam_uav.sim.world import load_world
-from slam_uav.sim.world_spec import worlds_dir
+from slam_uav.world.floorplan import generate_floor_plan
+from slam_uav.world.world_spec import worlds_dir
 
 PLAN = {"verts": [[0, 0], [6, 0], [6, 4], [0, 4]], "id": "box"}
 

@@ -9,8 +9,8 @@ from slam_uav.sim.altitude_filter import AltitudeFilter
 from slam_uav.sim.controller import FlightController, FlightState
 from slam_uav.sim.rate import RateTimer
 from slam_uav.sim.simulator import Simulator
-from slam_uav.sim.world_spec import load_world_spec
 from slam_uav.types import PositionCommand
+from slam_uav.world.world_spec import load_world_spec
 
 
 def test_sonar_altitude_hold_within_2cm():

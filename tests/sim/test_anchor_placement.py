@@ -9,8 +9,8 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from slam_uav.eval.truth_map import reachable_free, truth_raster
-from slam_uav.sim.anchor_placement import (
+from slam_uav.sim.world import load_world
+from slam_uav.world.anchor_placement import (
     ANCHOR_HEIGHT_RANGE_M,
     TAG_HEIGHT_M,
     candidate_sites,
@@ -23,8 +23,8 @@ from slam_uav.sim.anchor_placement import (
     place_anchors,
     segments_blocked,
 )
-from slam_uav.sim.world import load_world
-from slam_uav.sim.world_spec import (
+from slam_uav.world.truth_map import reachable_free, truth_raster
+from slam_uav.world.world_spec import (
     ANCHOR_WALL_OFFSET_M,
     Box,
     Cylinder,

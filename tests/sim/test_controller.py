@@ -13,8 +13,8 @@ import pytest
 from slam_uav.config import Config
 from slam_uav.sim.controller import FlightController, FlightState
 from slam_uav.sim.quadrotor import Quadrotor, quat_to_matrix
-from slam_uav.sim.world_spec import worlds_dir
 from slam_uav.types import PositionCommand, VelocityCommand
+from slam_uav.world.world_spec import worlds_dir
 
 HZ = 240
 

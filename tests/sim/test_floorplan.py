@@ -7,8 +7,8 @@ import pytest
 from scipy import ndimage
 
 from slam_uav.errors import UserError
-from slam_uav.sim.floorplan import DOOR_WIDTH_M, generate_floor_plan
-from slam_uav.sim.world_completion import START_CLEARANCE_M, navigable_space
+from slam_uav.world.floorplan import DOOR_WIDTH_M, generate_floor_plan
+from slam_uav.world.world_completion import START_CLEARANCE_M, navigable_space
 
 CASES = [(seed, 120.0, 4) for seed in range(16)] + [
     (100, 40.0, 0),

@@ -28,11 +28,11 @@ from slam_uav.io.world_source import ensure_urdf
 from slam_uav.sim.lidar import Lidar
 from slam_uav.sim.ray_scene import RayScene
 from slam_uav.sim.simulator import Simulator
-from slam_uav.sim.slam_like_map import FREE, OCCUPIED, UNKNOWN, slam_like_map
 from slam_uav.sim.world import load_world
-from slam_uav.sim.world_completion import navigable_space, place_starts
-from slam_uav.sim.world_spec import Anchor, Obstacle, StartPose, Wall, WorldSpec
-from slam_uav.sim.world_urdf import (
+from slam_uav.world.slam_like_map import FREE, OCCUPIED, UNKNOWN, slam_like_map
+from slam_uav.world.world_completion import navigable_space, place_starts
+from slam_uav.world.world_spec import Anchor, Obstacle, StartPose, Wall, WorldSpec
+from slam_uav.world.world_urdf import (
     MAX_WORLD_LINKS,
     MESH_WALLS_ABOVE,
     wall_meshes,
@@ -297,7 +297,7 @@ def test_the_command_line_refuses_the_limit_with_one_line(tmp_path, monkeypatch,
     """``run`` on a world over the link limit (here lowered to 5, so the shipped ``small``
     world with its 8 links is over it): one line, exit code 2, pybullet never called."""
     from slam_uav.cli import main
-    from slam_uav.sim import world_urdf
+    from slam_uav.world import world_urdf
 
     monkeypatch.setattr(world_urdf, "MAX_WORLD_LINKS", 5)
     monkeypatch.setattr(p, "loadURDF", None)  # would raise TypeError if it were reached
@@ -309,7 +309,7 @@ def test_the_command_line_refuses_the_limit_with_one_line(tmp_path, monkeypatch,
 
 
 def test_shipped_worlds_keep_one_box_link_per_solid():
-    from slam_uav.sim.world_spec import list_world_names, load_world_spec
+    from slam_uav.world.world_spec import list_world_names, load_world_spec
 
     for name in list_world_names():
         spec = load_world_spec(name)

@@ -222,7 +222,7 @@ def test_segmented_cast_equals_one_full_length_cast():
     from scipy.spatial.transform import Rotation
 
     from slam_uav.sim.world import load_world
-    from slam_uav.sim.world_spec import load_world_spec
+    from slam_uav.world.world_spec import load_world_spec
 
     cid = p.connect(p.DIRECT)
     try:

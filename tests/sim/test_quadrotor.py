@@ -9,7 +9,7 @@ import pytest
 from slam_uav.config import QuadrotorConfig
 from slam_uav.sim.airframe import ROTOR_LINKS, Airframe, quadrotor_urdf_text
 from slam_uav.sim.quadrotor import Quadrotor, quat_to_matrix
-from slam_uav.sim.world_spec import worlds_dir
+from slam_uav.world.world_spec import worlds_dir
 
 HZ = 240
 

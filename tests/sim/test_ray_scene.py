@@ -15,7 +15,7 @@ from slam_uav.sim.ray_scene import RayScene, static_world_mesh
 from slam_uav.sim.simulator import Simulator
 from slam_uav.sim.uwb import UwbRadio
 from slam_uav.sim.world import load_world
-from slam_uav.sim.world_spec import Box
+from slam_uav.world.world_spec import Box
 
 
 @pytest.fixture(scope="module")

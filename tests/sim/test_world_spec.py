@@ -11,7 +11,7 @@ import yaml
 
 from slam_uav.errors import UserError
 from slam_uav.sim.world import load_world
-from slam_uav.sim.world_spec import (
+from slam_uav.world.world_spec import (
     LIDAR_PLANE_Z_M,
     Box,
     Cylinder,
@@ -21,7 +21,7 @@ from slam_uav.sim.world_spec import (
     urdf_path,
     worlds_dir,
 )
-from slam_uav.sim.world_urdf import world_urdf_text
+from slam_uav.world.world_urdf import world_urdf_text
 
 WORLDS = ("map1", "map2", "small")
 

@@ -8,8 +8,8 @@ import numpy as np
 from slam_uav import mission as mission_mod
 from slam_uav.config import load_config
 from slam_uav.mission import Mission
-from slam_uav.sim.world_spec import load_world_spec
 from slam_uav.types import UwbEpoch
+from slam_uav.world.world_spec import load_world_spec
 
 
 class Forbidden:

@@ -10,8 +10,8 @@ import pytest
 from slam_uav import mission as mission_mod
 from slam_uav.config import load_config
 from slam_uav.mission import Mission
-from slam_uav.sim.world_spec import load_world_spec
 from slam_uav.slam.estimator import Estimator
+from slam_uav.world.world_spec import load_world_spec
 
 LATE_STEPS = 6  # 25 ms at 240 Hz
 

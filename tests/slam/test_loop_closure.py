@@ -12,7 +12,6 @@ from scipy.spatial.transform import Rotation
 from slam_uav.config import LidarConfig, LoopClosureConfig
 from slam_uav.sim.lidar import Lidar
 from slam_uav.sim.world import load_world
-from slam_uav.sim.world_spec import load_world_spec
 from slam_uav.slam.loop_closure import (
     ScanStore,
     find_candidates,
@@ -23,6 +22,7 @@ from slam_uav.slam.loop_closure import (
     voxel_downsample_xy,
 )
 from slam_uav.slam.se2 import wrap_angle
+from slam_uav.world.world_spec import load_world_spec
 
 LIDAR_Z_M = 1.0
 # Room A of map1 (x 0-10, y 0-6): sees into the corridor and room B through doors.

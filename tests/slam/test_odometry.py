@@ -15,11 +15,11 @@ import pytest
 from slam_uav.config import KeyframeConfig, LidarConfig, OdometryConfig
 from slam_uav.sim.lidar import Lidar
 from slam_uav.sim.world import load_world
-from slam_uav.sim.world_spec import load_world_spec
 from slam_uav.slam import se2
 from slam_uav.slam.attitude import rotation_level
 from slam_uav.slam.odometry import MAX_PREDICTED_SCANS, KeyframeSelector, ScanOdometry
 from slam_uav.slam.scan_filter import level_scan
+from slam_uav.world.world_spec import load_world_spec
 
 RATE_HZ = 40.0
 SPEED_MPS = 1.0

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from slam_uav.sim.world_spec import LIDAR_PLANE_Z_M, WorldSpec, rasterize_solids
+from slam_uav.world.world_spec import LIDAR_PLANE_Z_M, WorldSpec, rasterize_solids
 
 
 @dataclass(frozen=True)

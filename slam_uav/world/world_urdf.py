@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from slam_uav.errors import UserError
-from slam_uav.sim.world_spec import Box, Cylinder, Solid, WorldSpec
+from slam_uav.world.world_spec import Box, Cylinder, Solid, WorldSpec
 
 MESH_WALLS_ABOVE = 2000
 """A world with more wall pieces than this gets its walls as tile meshes (module docstring)."""

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from slam_uav.sim.world_spec import (
+from slam_uav.world.world_spec import (
     ANCHOR_WALL_OFFSET_M,
     LIDAR_PLANE_Z_M,
     Box,
@@ -251,8 +251,8 @@ class FreeSpace:
     ``reachable[row, col]``: rows along world +y, columns along +x, cell ``(0, 0)``'s lower-left
     corner at ``origin_xy_m`` (m), ``resolution_m`` squares; the same grid and occupancy rule
     (a cell is occupied when its centre lies in a solid cutting the plane) as
-    :func:`slam_uav.eval.truth_map.truth_raster`, rebuilt here because ``sim`` sits below
-    ``eval`` in the layering.
+    :func:`slam_uav.world.truth_map.truth_raster` (written when this module sat below ``eval``
+    in the layering; both now live in ``world``).
     """
 
     reachable: np.ndarray

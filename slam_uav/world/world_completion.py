@@ -29,8 +29,8 @@ import numpy as np
 from scipy import ndimage
 
 from slam_uav.errors import UserError
-from slam_uav.sim.anchor_placement import SITE_HEIGHTS_M, place_anchors
-from slam_uav.sim.world_spec import (
+from slam_uav.world.anchor_placement import SITE_HEIGHTS_M, place_anchors
+from slam_uav.world.world_spec import (
     LIDAR_PLANE_Z_M,
     START_COUNT,
     Obstacle,

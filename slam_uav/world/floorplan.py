@@ -10,9 +10,9 @@ Large rooms may get an *island* (a short free-standing wall), and ``obstacles`` 
 obstacles (person, cube, barrier) go into the rooms with room all around them and away from
 the doors.
 
-Every plan is then checked on the raster of :mod:`slam_uav.sim.world_completion` at the LIDAR
+Every plan is then checked on the raster of :mod:`slam_uav.world.world_completion` at the LIDAR
 plane: the enclosed free space is one piece, the free space with the vehicle's clearance
-(:data:`~slam_uav.sim.world_completion.PASSAGE_CLEARANCE_M`) is one piece and reaches every
+(:data:`~slam_uav.world.world_completion.PASSAGE_CLEARANCE_M`) is one piece and reaches every
 room, and the 10 start poses lie in it. A plan that fails is redrawn (another attempt of the
 same seed); after :data:`MAX_ATTEMPTS` the generator raises :class:`UserError`.
 
@@ -29,8 +29,8 @@ import numpy as np
 from scipy import ndimage
 
 from slam_uav.errors import UserError
-from slam_uav.sim.world_completion import Navigable, complete_world
-from slam_uav.sim.world_spec import Box, Door, Obstacle, Solid, Wall, WorldSpec
+from slam_uav.world.world_completion import Navigable, complete_world
+from slam_uav.world.world_spec import Box, Door, Obstacle, Solid, Wall, WorldSpec
 
 WALL_THICKNESS_M = 0.15
 DOOR_WIDTH_M = (1.2, 1.6)
