@@ -4,7 +4,7 @@ The map is a generated floor plan (:func:`slam_uav.world.floorplan.generate_floo
 60 m, seed ``--seed``, ``--obstacles`` obstacles: rooms, a corridor, doors, islands, persons,
 cubes and barriers at any angle) rasterised at the LIDAR plane
 at 0.1 m and written as PGM + YAML (map_server conventions), so it looks like a map a ROS user
-would bring. Timed: :func:`slam_uav.io.world_source.resolve_world` on the YAML (read, wall
+would bring. Timed: :func:`slam_uav.world.world_source.resolve_world` on the YAML (read, wall
 boxes, free space, starts, anchors, URDF into a fresh cache), best and median of ``--repeat``
 runs in fresh caches (the per-process import memo is cleared), then one pybullet load of the
 world. Also the shared HouseExpo plan when ../shared/datasets is present. Prints the figures
@@ -36,11 +36,11 @@ from pathlib import Path
 import numpy as np
 import pybullet as p
 
-from slam_uav.io import world_source
 from slam_uav.io.map_server import write_map
 from slam_uav.mission import git_commit
 from slam_uav.sim.ray_scene import RayScene
 from slam_uav.sim.world import load_world
+from slam_uav.world import world_source
 from slam_uav.world.floorplan import generate_floor_plan
 from slam_uav.world.slam_like_map import slam_like_map
 from slam_uav.world.truth_map import truth_raster

@@ -77,10 +77,10 @@ def worlds_cmd(
 
 def _describe_world(world: str, write_spec: Path | None) -> None:
     """Print what ``world`` was built into; write its spec YAML to ``write_spec`` if given."""
-    from slam_uav.io.world_source import resolve_world, world_kind
-    from slam_uav.io.world_source import write_spec as write
     from slam_uav.world.truth_map import free_area_m2
     from slam_uav.world.world_completion import PASSAGE_CLEARANCE_M, navigable_space
+    from slam_uav.world.world_source import resolve_world, world_kind
+    from slam_uav.world.world_source import write_spec as write
 
     kind = world_kind(world)
     spec = resolve_world(world)
@@ -118,8 +118,8 @@ def worlds_generate_cmd(
     obstacles: Annotated[int, typer.Option(help="free-standing obstacles")] = 4,
 ) -> None:
     """A procedural multi-room floor plan (rooms, doors, corridors, islands, obstacles)."""
-    from slam_uav.io.world_source import write_spec
     from slam_uav.world.floorplan import generate_floor_plan
+    from slam_uav.world.world_source import write_spec
 
     spec = generate_floor_plan(seed, area, obstacles, name=_world_name_of(out))
     write_spec(spec, out)
@@ -127,7 +127,7 @@ def worlds_generate_cmd(
 
 
 def _world_name_of(path: Path) -> str:
-    from slam_uav.io.world_source import check_spec_path
+    from slam_uav.world.world_source import check_spec_path
 
     check_spec_path(path)
     return path.stem
@@ -315,8 +315,8 @@ def bench_slam_cmd(
     from slam_uav.bench.report import slam_report
     from slam_uav.bench.store import RunSpec
     from slam_uav.eval.slam_bench import VARIANTS
-    from slam_uav.io.world_source import materialize_world_list, parse_world_list, resolve_world
     from slam_uav.mission import prepare_output_dir
+    from slam_uav.world.world_source import materialize_world_list, parse_world_list, resolve_world
 
     entries = parse_world_list(worlds)
     for w in entries:
@@ -381,8 +381,8 @@ def bench_nav_cmd(
     """Navigation: worlds x algorithms x start positions x seeds, as in the paper's Tables 1-2."""
     from slam_uav.bench.report import nav_report
     from slam_uav.bench.store import RunSpec
-    from slam_uav.io.world_source import materialize_world_list, parse_world_list, resolve_world
     from slam_uav.mission import PLANNERS, prepare_output_dir
+    from slam_uav.world.world_source import materialize_world_list, parse_world_list, resolve_world
     from slam_uav.world.world_spec import START_COUNT
 
     entries = parse_world_list(worlds)

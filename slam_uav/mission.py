@@ -56,7 +56,6 @@ from slam_uav.eval.trajectory import TrajectoryLog, path_length_m
 from slam_uav.io.atomic import atomic_write_text
 from slam_uav.io.map_server import write_map
 from slam_uav.io.tum import write_tum
-from slam_uav.io.world_source import resolve_world
 from slam_uav.nav.base import NavInput, Planner, ScanView, transform_xy
 from slam_uav.nav.explore import ExplorePlanner
 from slam_uav.nav.safety import SafetyLayer
@@ -76,6 +75,7 @@ from slam_uav.world.truth_map import (
     reachable_free,
     truth_raster,
 )
+from slam_uav.world.world_source import resolve_world
 from slam_uav.world.world_spec import WorldSpec
 
 PLANNERS = ("wall", "explore", "target")
@@ -684,7 +684,7 @@ def run_mission(
 ) -> MissionOutcome:
     """Validate inputs, fly one mission, write its outputs into ``out_dir``.
 
-    ``world`` is anything :func:`~slam_uav.io.world_source.resolve_world` accepts."""
+    ``world`` is anything :func:`~slam_uav.world.world_source.resolve_world` accepts."""
     spec = resolve_world(world)
     mission = Mission(spec, nav, start, cfg, progress=progress)  # validates before any write
     prepare_output_dir(out_dir)

@@ -23,8 +23,8 @@ class NavCase:
 def run_nav_case(case: NavCase, base_overrides: tuple[str, ...] = ()) -> dict[str, Any]:
     """Fly one case in this process (recording off); its results and a decimated true path."""
     from slam_uav.config import load_config
-    from slam_uav.io.world_source import resolve_world
     from slam_uav.mission import TRAJECTORY_RATE_HZ, Mission
+    from slam_uav.world.world_source import resolve_world
 
     cfg = load_config(None, [*base_overrides, f"seed={case.seed}"])
     outcome = Mission(resolve_world(case.world), case.nav, case.start, cfg).run()

@@ -31,9 +31,9 @@ def write_parquet(rows: list[dict[str, Any]], path: Path) -> None:
 def nav_report(runs: list[dict[str, Any]], out: Path) -> str:
     """results.csv, results.parquet, table.md, runs.json and per-world figures; the table."""
     from slam_uav.eval.nav_bench import row_of, table_markdown, write_csv, write_runs_json
-    from slam_uav.io.world_source import resolve_world, world_label
     from slam_uav.viz.figures import plot_nav_coverage, plot_nav_stops, plot_nav_trajectories
     from slam_uav.world.truth_map import truth_raster
+    from slam_uav.world.world_source import resolve_world, world_label
 
     rows = [row_of(r) for r in runs]
     write_csv(rows, out / "results.csv")

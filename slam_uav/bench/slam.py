@@ -22,8 +22,8 @@ def run_case(case: Case, base_overrides: tuple[str, ...] = ()) -> dict[str, Any]
     """Fly one case in this process; returns its results and error series."""
     from slam_uav.config import load_config
     from slam_uav.eval.slam_metrics import error_series
-    from slam_uav.io.world_source import resolve_world
     from slam_uav.mission import Mission
+    from slam_uav.world.world_source import resolve_world
 
     cfg = load_config(None, [*base_overrides, f"seed={case.seed}", *VARIANTS[case.variant]])
     spec = resolve_world(case.world)

@@ -48,7 +48,7 @@ def resolved_inputs(spec: RunSpec) -> tuple[dict[str, Any], dict[str, Any]]:
     """The fully resolved config and the world's content of ``spec`` (JSON-able dicts)."""
     from slam_uav.config import load_config
     from slam_uav.eval.slam_bench import VARIANTS
-    from slam_uav.io.world_source import resolve_world
+    from slam_uav.world.world_source import resolve_world
 
     extra = VARIANTS[spec.algorithm] if spec.kind == "slam" else []
     cfg = load_config(None, [*spec.overrides, f"seed={spec.seed}", *extra])

@@ -1,13 +1,9 @@
-"""HouseExpo floor plans (JSON) as worlds.
+"""HouseExpo floor plans (JSON): reading and checking the contour.
 
 Format (../shared/datasets/README.md): ``{"verts": [[x, y], ...], "id": ..., ...}``, ``verts``
 in metres, one outer contour of the free space; interior walls appear as thin slits in it and
-doorways as openings between them. Only ``verts`` (and ``id`` for the name) is read.
-
-Walls: every contour edge becomes a straight wall :data:`WALL_THICKNESS_M` thick whose inner
-face lies on the edge (the centre line is pushed half the thickness outwards), so the free
-space keeps the plan's size and a slit becomes a solid interior wall. Frame: the plan's x, y
-are the world's x, y (REP-103), metres.
+doorways as openings between them. Only ``verts`` (and ``id`` for the name) is read. Frame: the
+plan's x, y (REP-103), metres. The world made of a plan is :mod:`slam_uav.world.houseexpo`'s.
 
 The contour *closes* when its vertices, joined in order and back from the last to the first,
 bound a simple polygon: all coordinates finite, at least 3 distinct vertices once consecutive
@@ -20,17 +16,13 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from pathlib import Path
 
 import numpy as np
 
 from slam_uav.errors import UserError
 from slam_uav.io.text_file import read_user_text
-from slam_uav.world.world_completion import complete_world
-from slam_uav.world.world_spec import Wall, WorldSpec
 
-WALL_THICKNESS_M = 0.1
 MIN_AREA_M2 = 1.0
 _DUPLICATE_M = 1e-9
 
@@ -113,40 +105,3 @@ def contour_problem(pts: np.ndarray) -> str | None:
         i, j = (int(k) for k in np.argwhere(crosses)[0])
         return f"edges {i} and {j} cross (the polygon intersects itself)"
     return None
-
-
-def world_name(plan_id: str) -> str:
-    """A valid world name for a plan id: ``houseexpo_`` + its first 12 name characters."""
-    slug = re.sub(r"[^a-z0-9_]", "_", plan_id.lower())[:12] or "plan"
-    return f"houseexpo_{slug}"
-
-
-def contour_walls(pts: np.ndarray, thickness_m: float = WALL_THICKNESS_M) -> list[Wall]:
-    """One wall per contour edge, its inner face on the edge (see the module docstring)."""
-    ccw = signed_area_m2(pts) > 0
-    walls = []
-    for p, q in zip(pts, np.roll(pts, -1, axis=0), strict=True):
-        d = q - p
-        normal = np.array([d[1], -d[0]]) / float(np.hypot(*d))  # right of p -> q
-        out = (normal if ccw else -normal) * (0.5 * thickness_m)
-        s, e = p + out, q + out
-        walls.append(
-            Wall(
-                start=(round(float(s[0]), 6), round(float(s[1]), 6)),
-                end=(round(float(e[0]), 6), round(float(e[1]), 6)),
-                thickness_m=thickness_m,
-            )
-        )
-    return walls
-
-
-def import_houseexpo(path: str | Path) -> WorldSpec:
-    """The world of a HouseExpo JSON plan: contour walls, generated starts and anchors."""
-    path = Path(path)
-    pts, plan_id = read_contour(path)
-    spec, _ = complete_world(
-        world_name(plan_id),
-        contour_walls(pts),
-        description=f"HouseExpo plan {plan_id} (imported from {path.name})",
-    )
-    return spec

@@ -10,7 +10,8 @@ full-height gap in its wall, ``center_m`` metres along the wall from ``start``.
 
 This module is pure geometry (numpy, pydantic, yaml): no pybullet. The URDF is generated from
 a spec by :mod:`slam_uav.world.world_urdf`: committed next to the spec for the shipped worlds,
-written into a cache at load time for imported and generated ones (:mod:`slam_uav.io.world_source`).
+written into a cache at load time for imported and generated ones
+(:mod:`slam_uav.world.world_source`).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Deterministic URDF text for a world spec (``tools/build_worlds.py`` for the shipped worlds,
-:func:`slam_uav.io.world_source.ensure_urdf` into a cache for the others).
+:func:`slam_uav.world.world_source.ensure_urdf` into a cache for the others).
 
 The world is one fixed-base multi-link body: the base link is the floor slab, every solid of
 :meth:`WorldSpec.solids` and the ceiling slab are links attached by fixed joints whose origin

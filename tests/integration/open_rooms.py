@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from slam_uav.io.houseexpo import import_houseexpo
+from slam_uav.world.houseexpo import import_houseexpo
 
 MIN_ARM_M = 2.6
 """The narrow side of an L-shape's arms, at least (the vehicle needs 0.72 m plus its view)."""

@@ -11,8 +11,8 @@ from __future__ import annotations
 import pytest
 
 from slam_uav.config import load_config
-from slam_uav.io.world_source import resolve_world
 from slam_uav.mission import Mission
+from slam_uav.world.world_source import resolve_world
 
 from .open_rooms import open_room_contour, start_of_kind, write_open_room
 

@@ -23,14 +23,14 @@ from slam_uav.config import LidarConfig, load_config
 from slam_uav.errors import UserError
 from slam_uav.eval.collisions import CollisionCounter
 from slam_uav.io.map_server import write_map
-from slam_uav.io.map_world import cover_rectangles, rectangle_walls, skin, solid_cells
-from slam_uav.io.world_source import ensure_urdf
 from slam_uav.sim.lidar import Lidar
 from slam_uav.sim.ray_scene import RayScene
 from slam_uav.sim.simulator import Simulator
 from slam_uav.sim.world import load_world
+from slam_uav.world.map_world import cover_rectangles, rectangle_walls, skin, solid_cells
 from slam_uav.world.slam_like_map import FREE, OCCUPIED, UNKNOWN, slam_like_map
 from slam_uav.world.world_completion import navigable_space, place_starts
+from slam_uav.world.world_source import ensure_urdf
 from slam_uav.world.world_spec import Anchor, Obstacle, StartPose, Wall, WorldSpec
 from slam_uav.world.world_urdf import (
     MAX_WORLD_LINKS,

@@ -9,12 +9,12 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from slam_uav.config import LidarConfig, UwbConfig, load_config
-from slam_uav.io.world_source import resolve_world
 from slam_uav.sim.lidar import Lidar
 from slam_uav.sim.ray_scene import RayScene, static_world_mesh
 from slam_uav.sim.simulator import Simulator
 from slam_uav.sim.uwb import UwbRadio
 from slam_uav.sim.world import load_world
+from slam_uav.world.world_source import resolve_world
 from slam_uav.world.world_spec import Box
 
 

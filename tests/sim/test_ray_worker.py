@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from slam_uav.config import load_config
-from slam_uav.io.world_source import resolve_world
 from slam_uav.sim.simulator import Simulator
+from slam_uav.world.world_source import resolve_world
 
 
 def _scans(*overrides: str, steps: int = 150):

@@ -5,8 +5,8 @@ Accepted (:func:`world_kind` decides, from the text alone and the file's content
 * a shipped world's name (``map2``; ``slam-uav worlds`` lists them);
 * a world spec YAML (``.yaml``/``.yml`` without an ``image`` key);
 * a ROS map_server map: its YAML (``.yaml``/``.yml`` with ``image:``), see
-  :mod:`slam_uav.io.map_world`;
-* a HouseExpo plan (``.json``), see :mod:`slam_uav.io.houseexpo`.
+  :mod:`slam_uav.world.map_world`;
+* a HouseExpo plan (``.json``), see :mod:`slam_uav.world.houseexpo`.
 
 Every spec returned has a URDF pybullet can load: shipped worlds (and spec files with a URDF
 beside them) keep their committed one; for the others the URDF is generated from the spec
@@ -94,11 +94,11 @@ def resolve_world(name_or_path: str | Path) -> WorldSpec:
 def _load_cached(kind: str, path: str, size: int, mtime_ns: int) -> WorldSpec:
     del size, mtime_ns  # part of the cache key only
     if kind == "houseexpo":
-        from slam_uav.io.houseexpo import import_houseexpo
+        from slam_uav.world.houseexpo import import_houseexpo
 
         spec = import_houseexpo(path)
     elif kind == "map_server":
-        from slam_uav.io.map_world import import_map_server
+        from slam_uav.world.map_world import import_map_server
 
         spec = import_map_server(path)
     else:

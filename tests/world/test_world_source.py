@@ -8,7 +8,9 @@ import pybullet as p
 import pytest
 
 from slam_uav.errors import UserError
-from slam_uav.io.world_source import (
+from slam_uav.sim.world import load_world
+from slam_uav.world.floorplan import generate_floor_plan
+from slam_uav.world.world_source import (
     materialize_world_list,
     parse_world_list,
     resolve_world,
@@ -16,8 +18,6 @@ from slam_uav.io.world_source import (
     world_label,
     write_spec,
 )
-from slam_uav.sim.world import load_world
-from slam_uav.world.floorplan import generate_floor_plan
 from slam_uav.world.world_spec import worlds_dir
 
 PLAN = {"verts": [[0, 0], [6, 0], [6, 4], [0, 4]], "id": "box"}

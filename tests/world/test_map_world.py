@@ -10,7 +10,7 @@ from PIL import Image
 
 from slam_uav.errors import UserError
 from slam_uav.io.map_server import write_map
-from slam_uav.io.map_world import (
+from slam_uav.world.map_world import (
     SKIN_CELLS,
     cover_rectangles,
     import_map_server,

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from slam_uav.errors import UserError
-from slam_uav.io.houseexpo import import_houseexpo, signed_area_m2
+from slam_uav.io.houseexpo import signed_area_m2
+from slam_uav.world.houseexpo import import_houseexpo
 from slam_uav.world.world_completion import START_CLEARANCE_M, navigable_space
 
 ROOT = Path(__file__).resolve().parents[2]
