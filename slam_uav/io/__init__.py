@@ -1,1 +1,2 @@
-"""File formats: TUM trajectories, map_server maps, dataset readers, world importers."""
+"""File formats only (no world, no simulator): TUM trajectories, map_server maps, HouseExpo and
+Plaza readers, atomic writes. :mod:`slam_uav.world` turns plans and maps into worlds."""

@@ -1,4 +1,6 @@
-"""Everything that touches pybullet: worlds, quadrotor, controller, sensors, the stepping loop."""
+"""Everything that touches pybullet: loading a world's URDF, the ray scene, quadrotor,
+controller, sensors, the stepping loop. World authoring (specs, geometry, URDF text) is
+in :mod:`slam_uav.world`."""
 
 import os
 import sys
