@@ -53,16 +53,9 @@ from slam_uav.eval.collisions import CollisionCounter
 from slam_uav.eval.map_quality import coverage as map_coverage
 from slam_uav.eval.slam_metrics import slam_block
 from slam_uav.eval.trajectory import TrajectoryLog, path_length_m
-from slam_uav.eval.truth_map import (
-    clearance_field,
-    min_clearance_along,
-    reachable_free,
-    truth_raster,
-)
 from slam_uav.io.atomic import atomic_write_text
 from slam_uav.io.map_server import write_map
 from slam_uav.io.tum import write_tum
-from slam_uav.io.world_source import resolve_world
 from slam_uav.nav.base import NavInput, Planner, ScanView, transform_xy
 from slam_uav.nav.explore import ExplorePlanner
 from slam_uav.nav.safety import SafetyLayer
@@ -73,10 +66,17 @@ from slam_uav.sim.altitude_filter import AltitudeFilter
 from slam_uav.sim.controller import FlightController, FlightState
 from slam_uav.sim.rate import RateTimer
 from slam_uav.sim.simulator import Simulator, StepOutput
-from slam_uav.sim.world_spec import WorldSpec
 from slam_uav.slam.estimator import Estimator
 from slam_uav.types import Pose2, PoseEstimate, PositionCommand, Setpoint, VelocityCommand
 from slam_uav.viz.recorder import NullRecorder, RerunRecorder
+from slam_uav.world.truth_map import (
+    clearance_field,
+    min_clearance_along,
+    reachable_free,
+    truth_raster,
+)
+from slam_uav.world.world_source import resolve_world
+from slam_uav.world.world_spec import WorldSpec
 
 PLANNERS = ("wall", "explore", "target")
 NAVS = ("tour", *PLANNERS)
@@ -684,7 +684,7 @@ def run_mission(
 ) -> MissionOutcome:
     """Validate inputs, fly one mission, write its outputs into ``out_dir``.
 
-    ``world`` is anything :func:`~slam_uav.io.world_source.resolve_world` accepts."""
+    ``world`` is anything :func:`~slam_uav.world.world_source.resolve_world` accepts."""
     spec = resolve_world(world)
     mission = Mission(spec, nav, start, cfg, progress=progress)  # validates before any write
     prepare_output_dir(out_dir)

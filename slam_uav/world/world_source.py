@@ -5,14 +5,14 @@ Accepted (:func:`world_kind` decides, from the text alone and the file's content
 * a shipped world's name (``map2``; ``slam-uav worlds`` lists them);
 * a world spec YAML (``.yaml``/``.yml`` without an ``image`` key);
 * a ROS map_server map: its YAML (``.yaml``/``.yml`` with ``image:``), see
-  :mod:`slam_uav.io.map_world`;
-* a HouseExpo plan (``.json``), see :mod:`slam_uav.io.houseexpo`.
+  :mod:`slam_uav.world.map_world`;
+* a HouseExpo plan (``.json``), see :mod:`slam_uav.world.houseexpo`.
 
 Every spec returned has a URDF pybullet can load: shipped worlds (and spec files with a URDF
 beside them) keep their committed one; for the others the URDF is generated from the spec
 into :func:`urdf_cache_dir`, under a name holding the SHA-256 of its text, written atomically
 (temporary name, then rename), so concurrent workers of a sweep can all load the world from its
-path string. A large world's wall meshes (OBJ files, see :mod:`slam_uav.sim.world_urdf`) are
+path string. A large world's wall meshes (OBJ files, see :mod:`slam_uav.world.world_urdf`) are
 written beside its URDF first, each under a name holding its own SHA-256, so a URDF on disk
 always finds its meshes. Imports are remembered per process (keyed by the file's path, size and
 modification time), since a sweep resolves the same world once per run.
@@ -30,13 +30,13 @@ import yaml
 
 from slam_uav.errors import UserError
 from slam_uav.io.atomic import atomic_write_text
-from slam_uav.sim.world_spec import (
+from slam_uav.world.world_spec import (
     WorldSpec,
     list_world_names,
     load_world_spec,
     worlds_dir,
 )
-from slam_uav.sim.world_urdf import world_urdf_files
+from slam_uav.world.world_urdf import world_urdf_files
 
 WORLD_FILE_SUFFIXES = (".yaml", ".yml", ".json")
 _NAME = re.compile(r"^[a-z][a-z0-9_]*$")
@@ -94,11 +94,11 @@ def resolve_world(name_or_path: str | Path) -> WorldSpec:
 def _load_cached(kind: str, path: str, size: int, mtime_ns: int) -> WorldSpec:
     del size, mtime_ns  # part of the cache key only
     if kind == "houseexpo":
-        from slam_uav.io.houseexpo import import_houseexpo
+        from slam_uav.world.houseexpo import import_houseexpo
 
         spec = import_houseexpo(path)
     elif kind == "map_server":
-        from slam_uav.io.map_world import import_map_server
+        from slam_uav.world.map_world import import_map_server
 
         spec = import_map_server(path)
     else:
@@ -146,7 +146,7 @@ def world_label(name_or_path: str) -> str:
 
 
 def is_shipped(spec: WorldSpec) -> bool:
-    """True for a world of :func:`slam_uav.sim.world_spec.worlds_dir`."""
+    """True for a world of :func:`slam_uav.world.world_spec.worlds_dir`."""
     src = spec.source_path
     return src is not None and src.parent == worlds_dir().resolve()
 
@@ -226,7 +226,7 @@ def materialize_world_list(entries: list[str | tuple[int, int]], folder: Path) -
     :data:`GENERATED_OBSTACLES`) and written into ``folder/worlds`` so that worker processes
     load them by path; a file already holding the same spec is left as is. Order kept,
     duplicates dropped."""
-    from slam_uav.sim.floorplan import generate_floor_plan
+    from slam_uav.world.floorplan import generate_floor_plan
 
     out: list[str] = []
     for entry in entries:

@@ -1,5 +1,5 @@
 """Deterministic URDF text for a world spec (``tools/build_worlds.py`` for the shipped worlds,
-:func:`slam_uav.io.world_source.ensure_urdf` into a cache for the others).
+:func:`slam_uav.world.world_source.ensure_urdf` into a cache for the others).
 
 The world is one fixed-base multi-link body: the base link is the floor slab, every solid of
 :meth:`WorldSpec.solids` and the ceiling slab are links attached by fixed joints whose origin
@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from slam_uav.errors import UserError
-from slam_uav.sim.world_spec import Box, Cylinder, Solid, WorldSpec
+from slam_uav.world.world_spec import Box, Cylinder, Solid, WorldSpec
 
 MESH_WALLS_ABOVE = 2000
 """A world with more wall pieces than this gets its walls as tile meshes (module docstring)."""
