@@ -28,8 +28,8 @@ from open_rooms import start_of_kind, write_open_room  # noqa: E402
 def fly(job: tuple[str, int, str]) -> dict:
     plan, start, rule = job
     from slam_uav.config import load_config
-    from slam_uav.io.world_source import resolve_world
     from slam_uav.mission import Mission
+    from slam_uav.world.world_source import resolve_world
 
     overrides = ["seed=0", "mission.max_time_s=200", "mission.coverage_complete=1.0"]
     cfg = load_config(None, [*overrides, f"nav.target.explored_rule={rule}"])

@@ -29,24 +29,7 @@ import numpy as np
 import pybullet as p
 from scipy.spatial import ConvexHull
 
-from slam_uav.world.world_urdf import is_wall_mesh_link
-
-_BOX_CORNERS = np.array(
-    [[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float
-)
-# the 12 triangles of a box over _BOX_CORNERS (index = 4*x + 2*y + z, each bit 0 for -1)
-_BOX_TRIANGLES = np.array(
-    [
-        [0, 1, 3], [0, 3, 2],  # x = -1
-        [4, 6, 7], [4, 7, 5],  # x = +1
-        [0, 4, 5], [0, 5, 1],  # y = -1
-        [2, 3, 7], [2, 7, 6],  # y = +1
-        [0, 2, 6], [0, 6, 4],  # z = -1
-        [1, 5, 7], [1, 7, 3],  # z = +1
-    ],
-    dtype=np.int64,
-)  # fmt: skip
-
+from slam_uav.world.world_urdf import BOX_CORNERS, BOX_TRIANGLES, is_wall_mesh_link
 
 MAX_TRIANGLES_PER_MESH = 1 << 20
 """At most this many triangles in one ray-scene mesh (half of Bullet's per-mesh index range)."""
@@ -91,7 +74,7 @@ def _shape_triangles(
     """``(vertices (V, 3), triangles (T, 3))`` of one collision shape in its own frame."""
     geom, dims = shape[2], shape[3]
     if geom == p.GEOM_BOX:
-        return _BOX_CORNERS * (0.5 * np.asarray(dims, dtype=float)), _BOX_TRIANGLES
+        return BOX_CORNERS * (0.5 * np.asarray(dims, dtype=float)), BOX_TRIANGLES
     if geom == p.GEOM_MESH:
         if any(d != 1.0 for d in dims):  # whether getMeshData applies the scale is unclear
             raise ValueError(f"body {body} link {link}: scaled meshes are not mirrored")

@@ -49,10 +49,10 @@ MAX_WORLD_LINKS = 4000
 smallest count measured to crash pybullet (about 8,700); :func:`check_world_links`."""
 
 # box corners as index = 4*x + 2*y + z (each bit 0 for -1, 1 for +1) and the 12 triangles
-_BOX_CORNERS = np.array(
+BOX_CORNERS = np.array(
     [[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float
 )
-_BOX_TRIANGLES = np.array(
+BOX_TRIANGLES = np.array(
     [
         [0, 1, 3], [0, 3, 2],  # x = -1
         [4, 6, 7], [4, 7, 5],  # x = +1
@@ -165,13 +165,13 @@ def box_mesh(boxes: tuple[Box, ...] | list[Box]) -> tuple[np.ndarray, np.ndarray
     centers = np.array([b.center for b in boxes], dtype=float)
     halves = np.array([b.half_extents for b in boxes], dtype=float)
     yaws = np.array([b.yaw_rad for b in boxes], dtype=float)
-    local = _BOX_CORNERS[None, :, :] * halves[:, None, :]  # (B, 8, 3)
+    local = BOX_CORNERS[None, :, :] * halves[:, None, :]  # (B, 8, 3)
     c, s = np.cos(yaws)[:, None], np.sin(yaws)[:, None]
     x = c * local[..., 0] - s * local[..., 1] + centers[:, None, 0]
     y = s * local[..., 0] + c * local[..., 1] + centers[:, None, 1]
     z = local[..., 2] + centers[:, None, 2]
     verts = np.round(np.stack([x, y, z], axis=-1).reshape(-1, 3), 6) + 0.0  # no -0.0
-    tris = (_BOX_TRIANGLES[None, :, :] + 8 * np.arange(len(boxes))[:, None, None]).reshape(-1, 3)
+    tris = (BOX_TRIANGLES[None, :, :] + 8 * np.arange(len(boxes))[:, None, None]).reshape(-1, 3)
     return verts, tris
 
 
