@@ -138,7 +138,13 @@ def run_cmd(
     world: Annotated[
         str, typer.Option(help="world name (`slam-uav worlds`) or spec path")
     ] = "map2",
-    nav: Annotated[str, typer.Option(help="navigation: target, wall, explore or tour")] = "target",
+    nav: Annotated[
+        str,
+        typer.Option(
+            help="navigation: tour or a planner (`slam-uav planners`): target, wall, explore, "
+            "an installed plugin's name, or package.module:ClassName"
+        ),
+    ] = "target",
     start: Annotated[int, typer.Option(help="start pose index (0-9)")] = 0,
     seed: Annotated[int, typer.Option(help="random seed; the same seed gives the same run")] = 0,
     out: Annotated[
@@ -163,8 +169,11 @@ def run_cmd(
     if max_time is not None:
         overrides.append(f"mission.max_time_s={max_time}")
     cfg = load_config(config, overrides)
+    nav_label = nav.rpartition(":")[2]  # package.module:ClassName -> ClassName
     out_dir = (
-        out if out is not None else Path("runs") / f"{Path(world).stem}-{nav}-s{start}-seed{seed}"
+        out
+        if out is not None
+        else Path("runs") / f"{Path(world).stem}-{nav_label}-s{start}-seed{seed}"
     )
     rrd_path = None if no_rrd else (rrd if rrd is not None else out_dir / "run.rrd")
 
@@ -209,6 +218,26 @@ def run_cmd(
         table.add_row(key, json.dumps(res.get(key)))
     out_console.print(table)
     out_console.print(f"wrote {out_dir / 'results.json'}" + (f", {rrd_path}" if rrd_path else ""))
+
+
+@app.command("planners")
+def planners_cmd() -> None:
+    """List the registered planners: the built-ins and the entry points `slam_uav.planners`."""
+    from slam_uav.nav.registry import ENTRY_POINT_GROUP, describe, registered
+
+    table = Table(title="slam_uav planners (--nav NAME, or --nav package.module:ClassName)")
+    for col in ("name", "config section", "source", "class", "description"):
+        table.add_column(col)
+    for entry in registered().values():
+        section, summary = describe(entry)
+        table.add_row(entry.name, section, entry.source, entry.target, summary)
+    out_console.print(table)
+    out_console.print(
+        f"tour (the world's scripted tour) is not a planner; plugins register in the "
+        f"entry-point group '{ENTRY_POINT_GROUP}'",
+        markup=False,
+        highlight=False,
+    )
 
 
 bench_app = typer.Typer(no_args_is_help=True, help="Sweeps over worlds, seeds and variants.")

@@ -444,10 +444,41 @@ class TargetConfig(Section):
 
 
 class NavConfig(Section):
+    """The safety layer's and the built-in planners' sections; a planner plugin's section
+    ``nav.<its name>`` is held here as given (a mapping) and validated against the planner's
+    own ``config_type`` once the mission resolves the planner (:meth:`section`; unknown keys
+    and bad values are user errors then, and a section naming no known planner is one too:
+    :func:`slam_uav.nav.registry.check_sections`)."""
+
+    model_config = ConfigDict(extra="allow", validate_assignment=True, frozen=False)
+
     safety: SafetyConfig = Field(default_factory=SafetyConfig)
     wall: WallConfig = Field(default_factory=WallConfig)
     explore: ExploreConfig = Field(default_factory=ExploreConfig)
     target: TargetConfig = Field(default_factory=TargetConfig)
+
+    def plugin_sections(self) -> list[str]:
+        """Names of the sections given for planners that are not built in."""
+        return list(self.model_extra or {})
+
+    def section(self, name: str, config_type: type[Section]) -> Section:
+        """The planner ``name``'s section as a ``config_type``: a built-in's field, or the
+        plugin section ``nav.<name>`` validated (its defaults when none was given)."""
+        if name in type(self).model_fields:
+            value = getattr(self, name)
+            if not isinstance(value, config_type):
+                raise UserError(
+                    f"config section 'nav.{name}' is the built-in {type(value).__name__}, "
+                    f"not {config_type.__name__}: give the planner another name"
+                )
+            return value
+        raw = (self.model_extra or {}).get(name, {})
+        if not isinstance(raw, dict):
+            raise UserError(f"config key 'nav.{name}' is a section; set one of its fields")
+        try:
+            return config_type.model_validate(raw)
+        except ValidationError as exc:
+            raise UserError(validation_message(exc, f"nav.{name}")) from None
 
 
 class Config(Section):
@@ -493,7 +524,17 @@ def _set_dotted(data: dict[str, Any], key: str, value: Any) -> None:
     for i, part in enumerate(parts):
         fields = type(node).model_fields if isinstance(node, BaseModel) else {}
         if part not in fields:
-            raise UserError(f"unknown config key '{key}'")
+            open_section = isinstance(node, BaseModel) and node.model_config.get("extra") == "allow"
+            if not open_section or i == len(parts) - 1:
+                raise UserError(f"unknown config key '{key}'")
+            # a planner plugin's section (nav.NAME.key): kept as given, validated once the
+            # planner is known (NavConfig.section)
+            for j, sub in enumerate(parts[i:-1], start=i):
+                target = target.setdefault(sub, {})
+                if not isinstance(target, dict):
+                    raise UserError(f"config key '{'.'.join(parts[: j + 1])}' must be a section")
+            target[parts[-1]] = value
+            return
         node = getattr(node, part)
         if i == len(parts) - 1:
             if isinstance(node, BaseModel):
@@ -534,8 +575,13 @@ def load_config(path: Path | None = None, overrides: list[str] | tuple[str, ...]
     try:
         return Config.model_validate(data)
     except ValidationError as exc:
-        err = exc.errors()[0]
-        loc = ".".join(str(p) for p in err["loc"])
-        if err["type"] == "extra_forbidden":
-            raise UserError(f"unknown config key '{loc}'") from None
-        raise UserError(f"config value {loc}: {err['msg']}") from None
+        raise UserError(validation_message(exc)) from None
+
+
+def validation_message(exc: ValidationError, prefix: str = "") -> str:
+    """One line naming the first bad key or value of ``exc`` (keys under ``prefix``)."""
+    err = exc.errors()[0]
+    loc = ".".join(str(p) for p in ([prefix] if prefix else []) + list(err["loc"]))
+    if err["type"] == "extra_forbidden":
+        return f"unknown config key '{loc}'"
+    return f"config value {loc}: {err['msg']}"

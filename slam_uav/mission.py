@@ -63,12 +63,10 @@ from slam_uav.io.atomic import atomic_write_text
 from slam_uav.io.map_server import write_map
 from slam_uav.io.tum import write_tum
 from slam_uav.io.world_source import resolve_world
+from slam_uav.nav import registry
 from slam_uav.nav.base import NavInput, Planner, ScanView, transform_xy
-from slam_uav.nav.explore import ExplorePlanner
 from slam_uav.nav.safety import SafetyLayer
-from slam_uav.nav.target import TargetPlanner
 from slam_uav.nav.tour import TourFollower
-from slam_uav.nav.wall_follow import WallFollower
 from slam_uav.sim.altitude_filter import AltitudeFilter
 from slam_uav.sim.controller import FlightController, FlightState
 from slam_uav.sim.rate import RateTimer
@@ -78,7 +76,7 @@ from slam_uav.slam.estimator import Estimator
 from slam_uav.types import Pose2, PoseEstimate, PositionCommand, Setpoint, VelocityCommand
 from slam_uav.viz.recorder import NullRecorder, RerunRecorder
 
-PLANNERS = ("wall", "explore", "target")
+PLANNERS = ("wall", "explore", "target")  # the built-ins; more: nav.registry
 NAVS = ("tour", *PLANNERS)
 NAV_RATE_HZ = 20.0
 TRAJECTORY_RATE_HZ = 40.0
@@ -162,10 +160,15 @@ class Mission:
         recorder: NullRecorder | None = None,
         progress: Callable[[float, float], None] | None = None,
     ) -> None:
-        if nav not in NAVS:
-            raise UserError(f"unknown nav '{nav}' (known: {', '.join(NAVS)})")
-        if nav in PLANNERS and not cfg.slam.enabled:
-            raise UserError(f"nav '{nav}' flies on the SLAM estimate: slam.enabled must be true")
+        # ``nav``: "tour" or a planner (a registered name or package.module:Class)
+        self.planner_cls = None if nav == "tour" else registry.resolve(nav)
+        registry.check_sections(cfg.nav, self.planner_cls)
+        if self.planner_cls is not None:
+            cfg.nav.section(self.planner_cls.name, self.planner_cls.config_type)  # validates
+            if not cfg.slam.enabled:
+                raise UserError(
+                    f"nav '{nav}' flies on the SLAM estimate: slam.enabled must be true"
+                )
         spec.check_start(start)
         if nav == "tour":
             spec.check_tour()
@@ -184,14 +187,9 @@ class Mission:
 
     def _make_nav(self, sim: Simulator) -> TourFollower | Planner:
         m = self.cfg.mission
-        nav = self.cfg.nav
-        alt = m.cruise_altitude_m
-        if self.nav_name == "wall":
-            return WallFollower(nav.wall, alt)
-        if self.nav_name == "explore":
-            return ExplorePlanner(nav.explore, alt)
-        if self.nav_name == "target":
-            return TargetPlanner(nav.target, alt)
+        if self.planner_cls is not None:
+            label = f"planner '{self.nav_name}'"
+            return registry.build(self.planner_cls, self.cfg.nav, m.cruise_altitude_m, label)
         return TourFollower(
             tour_waypoints(self.spec, self.start),
             m.cruise_altitude_m,
@@ -400,7 +398,7 @@ class Mission:
             "time_limit_s": max_time,
             "coverage_series": evaluator.series,
             "stop_events": stop_events,
-            "nav_stats": nav_stats(planner, safety),
+            "nav_stats": nav_stats(planner, safety, f"planner '{self.nav_name}'"),
             "map_frame": None if estimator is None else estimator.map_frame,
             "takeoff_time_s": None if takeoff_time is None else round(takeoff_time, 4),
             "max_rotor_speed_rads": round(max_rotor, 3),
@@ -572,8 +570,10 @@ def reframe_setpoint(sp: Setpoint, old_in_new: np.ndarray) -> Setpoint:
     return sp
 
 
-def nav_stats(planner, safety: SafetyLayer) -> dict[str, Any] | None:
-    """Planner and safety-layer counters for results.json."""
+def nav_stats(
+    planner: Planner | None, safety: SafetyLayer, label: str = "planner"
+) -> dict[str, Any] | None:
+    """Safety-layer counters and the planner's own (:meth:`Planner.stats`) for results.json."""
     if planner is None:
         return None
     stats: dict[str, Any] = {
@@ -582,20 +582,11 @@ def nav_stats(planner, safety: SafetyLayer) -> dict[str, Any] | None:
             round(safety.min_obstacle_m, 4) if math.isfinite(safety.min_obstacle_m) else None
         ),
     }
-    for name in ("replans", "goals_dropped", "given_up", "escapes", "unstuck"):
-        if hasattr(planner, name):
-            stats[name] = getattr(planner, name)
-    if hasattr(planner, "blacklist"):
-        stats["blacklisted"] = len(planner.blacklist)
-    if hasattr(planner, "set_aside"):
-        stats["set_aside"] = len(planner.set_aside)
-        stats["approaches"] = len(planner.approaches)
-    if hasattr(planner, "rule"):
-        stats.update(planner.rule.stats())
-    if getattr(planner, "plan_ms", None):
-        ms = np.asarray(planner.plan_ms)
-        stats["plan_ms_median"] = round(float(np.median(ms)), 3)
-        stats["plan_ms_p95"] = round(float(np.percentile(ms, 95)), 3)
+    own = registry.check_stats(planner.stats(), label)
+    taken = sorted(stats.keys() & own.keys())
+    if taken:
+        raise UserError(f"{label}: stats() names the safety layer's {', '.join(taken)}")
+    stats.update(own)
     return stats
 
 

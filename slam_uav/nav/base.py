@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
+from slam_uav.config import Section
 from slam_uav.grid import OccupancyGrid
 from slam_uav.types import LidarScan, Pose2, VelocityCommand
 
@@ -83,8 +84,14 @@ class NavVisuals:
 
 class Planner(Protocol):
     """The one entry point is :meth:`step`. ``stops`` counts destinations reached (the paper's
-    stop points); ``done`` is set with a ``done_reason`` when the planner ends the run."""
+    stop points); ``done`` is set with a ``done_reason`` when the planner ends the run.
 
+    A planner class also names itself (``name``: its config section is ``nav.<name>``) and
+    its section's schema (``config_type``, a :class:`~slam_uav.config.Section` subclass), and
+    is built as ``cls(cfg, altitude_m)``; :mod:`slam_uav.nav.registry` finds and checks it."""
+
+    name: ClassVar[str]
+    config_type: ClassVar[type[Section]]
     stops: int
     done: bool
     done_reason: str | None
@@ -94,6 +101,21 @@ class Planner(Protocol):
     def reframe(self, old_in_new: np.ndarray) -> None: ...
 
     def visuals(self) -> NavVisuals: ...
+
+    def stats(self) -> dict[str, Any]:
+        """The planner's counters for ``results.json``'s ``nav_stats`` (JSON values)."""
+        ...
+
+
+def timing_stats(prefix: str, ms: list[float]) -> dict[str, float]:
+    """``{prefix}_ms_median`` and ``{prefix}_ms_p95`` of durations ``ms`` (none if empty)."""
+    if not ms:
+        return {}
+    a = np.asarray(ms)
+    return {
+        f"{prefix}_ms_median": round(float(np.median(a)), 3),
+        f"{prefix}_ms_p95": round(float(np.percentile(a, 95)), 3),
+    }
 
 
 def wrap_angle(a: float) -> float:

@@ -94,7 +94,10 @@ def avoidance_velocity(scan: ScanView, gain: float, radius_m: float) -> np.ndarr
 
 
 class ExplorePlanner:
-    """Entry point :meth:`step`; see the module docstring."""
+    """Opening-based exploration (the paper's Eqs. 1-5), memoryless."""
+
+    name = "explore"
+    config_type = ExploreConfig
 
     def __init__(self, cfg: ExploreConfig, altitude_m: float) -> None:
         self.cfg = cfg
@@ -213,3 +216,6 @@ class ExplorePlanner:
     def visuals(self) -> NavVisuals:
         pts = np.zeros((0, 2)) if self.corner is None else self.corner[None, :]
         return NavVisuals(pts, np.zeros((0, 2)), self.target)
+
+    def stats(self) -> dict[str, int]:
+        return {"given_up": self.given_up, "escapes": self.escapes}

@@ -44,12 +44,20 @@ Interpretations and additions where the paper is silent, all configurable (``nav
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
 from slam_uav.config import TargetConfig
 from slam_uav.nav.astar import astar
-from slam_uav.nav.base import NavInput, NavVisuals, heading_command, transform_xy, wrap_angle
+from slam_uav.nav.base import (
+    NavInput,
+    NavVisuals,
+    heading_command,
+    timing_stats,
+    transform_xy,
+    wrap_angle,
+)
 from slam_uav.nav.frontiers import find_open_spaces
 from slam_uav.nav.planning_grid import PlanningGrid
 from slam_uav.nav.verdict import ExploredRule, LookAround
@@ -64,7 +72,10 @@ APPROACH_SEARCH_M = 3.0
 
 
 class TargetPlanner:
-    """Entry point :meth:`step`; see the module docstring."""
+    """Target-based frontier exploration (the paper's Algorithms 2-4): frontiers + A*."""
+
+    name = "target"
+    config_type = TargetConfig
 
     def __init__(self, cfg: TargetConfig, altitude_m: float) -> None:
         self.cfg = cfg
@@ -363,6 +374,17 @@ class TargetPlanner:
 
     def visuals(self) -> NavVisuals:
         return NavVisuals(self.candidates, self.path, self.goal)
+
+    def stats(self) -> dict[str, Any]:
+        return {
+            "replans": self.replans,
+            "goals_dropped": self.goals_dropped,
+            "blacklisted": len(self.blacklist),
+            "set_aside": len(self.set_aside),
+            "approaches": len(self.approaches),
+            **self.rule.stats(),
+            **timing_stats("plan", self.plan_ms),
+        }
 
 
 def _carrot(here: np.ndarray, path: np.ndarray, lookahead: float) -> np.ndarray:

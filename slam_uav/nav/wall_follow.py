@@ -153,7 +153,10 @@ def front_distance(scan: ScanView, half_width_m: float = SWEPT_HALF_WIDTH_M) -> 
 
 
 class WallFollower:
-    """Entry point :meth:`step`; see the module docstring."""
+    """Wall following (the paper's Algorithm 1), right-hand by default."""
+
+    name = "wall"
+    config_type = WallConfig
 
     def __init__(self, cfg: WallConfig, altitude_m: float) -> None:
         self.cfg = cfg
@@ -350,3 +353,6 @@ class WallFollower:
     def visuals(self) -> NavVisuals:
         goal = None if self._first_contact is None else self._first_contact
         return NavVisuals(goal_xy=goal)
+
+    def stats(self) -> dict[str, int]:
+        return {"escapes": self.escapes, "unstuck": self.unstuck}
