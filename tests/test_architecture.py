@@ -29,7 +29,7 @@ def test_import_contracts_hold():
 
 def test_ruff_is_clean():
     out = subprocess.run(
-        [*_tool("ruff"), "check", "slam_uav", "tests", "tools", "benchmarks"],
+        [*_tool("ruff"), "check", "slam_uav", "tests", "tools", "benchmarks", "examples"],
         cwd=ROOT,
         capture_output=True,
         text=True,
