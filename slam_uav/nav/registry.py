@@ -89,6 +89,11 @@ def resolve(nav: str) -> type:
     """The planner class ``nav`` names (a registered name or ``package.module:Class``),
     checked against the protocol of the module docstring."""
     if is_import_path(nav):
+        # like `python -m`: the current directory first; it stays for the plugin's own
+        # later imports
+        cwd = os.getcwd()
+        if cwd not in sys.path:
+            sys.path.insert(0, cwd)
         return load(nav, f"planner '{nav}'")
     entries = registered()
     if nav not in entries:
@@ -122,10 +127,6 @@ def load(target: str, label: str) -> type:
 
 
 def _import(module_name: str, label: str) -> Any:
-    cwd = os.getcwd()
-    added = cwd not in sys.path
-    if added:  # like `python -m`: the current directory first
-        sys.path.insert(0, cwd)
     try:
         return importlib.import_module(module_name)
     except ModuleNotFoundError as exc:
@@ -134,9 +135,6 @@ def _import(module_name: str, label: str) -> Any:
         raise UserError(f"{label}: importing '{module_name}' failed: {_one_line(exc)}") from None
     except Exception as exc:  # anything the plugin's own import raises
         raise UserError(f"{label}: importing '{module_name}' failed: {_one_line(exc)}") from None
-    finally:
-        if added and cwd in sys.path:
-            sys.path.remove(cwd)
 
 
 def check_class(cls: Any, label: str) -> None:
