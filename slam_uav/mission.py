@@ -665,7 +665,7 @@ def prepare_output_dir(out_dir: Path) -> None:
 
 
 def run_mission(
-    world: str,
+    world: str | Path | WorldSpec,
     nav: str,
     start: int,
     cfg: Config,
@@ -675,8 +675,9 @@ def run_mission(
 ) -> MissionOutcome:
     """Validate inputs, fly one mission, write its outputs into ``out_dir``.
 
-    ``world`` is anything :func:`~slam_uav.world.world_source.resolve_world` accepts."""
-    spec = resolve_world(world)
+    ``world`` is anything :func:`~slam_uav.world.world_source.resolve_world` accepts, or a
+    spec ready to load (:func:`slam_uav.api.load_world`)."""
+    spec = world if isinstance(world, WorldSpec) else resolve_world(world)
     mission = Mission(spec, nav, start, cfg, progress=progress)  # validates before any write
     prepare_output_dir(out_dir)
     if rrd_path is not None:

@@ -122,7 +122,25 @@ def ensure_urdf(spec: WorldSpec) -> Path:
     spec, with its mesh files if any) when the spec has no committed one."""
     if spec.urdf_file.is_file():
         return spec.urdf_file
+    return _write_cached_urdf(spec, *world_urdf_files(spec))
+
+
+def own_urdf(spec: WorldSpec) -> Path:
+    """Like :func:`ensure_urdf`, for a spec built or changed in code: the URDF it loads from
+    holds exactly its geometry. A committed URDF it points at is kept only when its text is
+    the spec's (a copy of ``map2`` with one more wall must not fly in ``map2.urdf``); else the
+    URDF is generated into :func:`urdf_cache_dir` (and set on the spec)."""
     text, meshes = world_urdf_files(spec)
+    current = spec.urdf_file
+    try:
+        if current.is_file() and current.read_text() == text:
+            return current
+    except OSError:
+        pass
+    return _write_cached_urdf(spec, text, meshes)
+
+
+def _write_cached_urdf(spec: WorldSpec, text: str, meshes: dict[str, str]) -> Path:
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
     folder = urdf_cache_dir()
     path = folder / f"{spec.name}-{digest}.urdf"
