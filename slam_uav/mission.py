@@ -372,12 +372,15 @@ class Mission:
                 evaluator.raster,
                 start.xy,
             )
-            if estimator.initialised and (
-                not evaluator.series or evaluator.series[-1][0] < sim_time
-            ):
-                evaluator.measure(sim_time, estimator.grid)
-            if planner is not None and estimator.initialised:
-                completed = evaluator.judge(estimator.grid) >= cfg.mission.coverage_complete
+            if estimator.initialised:
+                measured_now = evaluator.series and evaluator.series[-1][0] >= sim_time
+                written = (
+                    evaluator.judge(estimator.grid)
+                    if measured_now
+                    else evaluator.measure(sim_time, estimator.grid)
+                )
+                if planner is not None:  # the tour completes at its last waypoint
+                    completed = written >= cfg.mission.coverage_complete
         results: dict[str, Any] = {
             "world": self.spec.name,
             "nav": self.nav_name,
@@ -643,8 +646,8 @@ def write_outputs(outcome: MissionOutcome, out_dir: Path) -> None:
     traj = outcome.trajectory_gt
     write_tum(out_dir / "trajectory_gt.tum", traj.t, traj.xyz, traj.quat_xyzw)
     est = outcome.estimator
-    if est is not None and len(est.keyframe_poses()[0]):
-        indices, times, poses = est.keyframe_poses()  # the map's frame (results: map_frame)
+    indices, times, poses = est.keyframe_poses() if est is not None else ([], [], [])
+    if len(indices):  # the map's frame (results: map_frame)
         heights = np.array([est.keyframe_height(int(i)) for i in indices])
         xyz = np.column_stack((poses[:, :2], heights))
         write_tum(out_dir / "trajectory_est.tum", times, xyz, _yaw_quaternions(poses[:, 2]))

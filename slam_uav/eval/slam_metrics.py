@@ -71,6 +71,22 @@ def error_series(
     return out
 
 
+def _map_quality(
+    est: Estimator, raster: TruthRaster, start_xy: tuple[float, float]
+) -> tuple[float | None, float | None, float | None]:
+    """(precision, recall, coverage) of the estimated map; None for a map in the odometry
+    frame, which cannot be laid on the truth."""
+    if est.map_frame != "world":
+        return None, None, None
+    grid = est.grid
+    values = grid.values()
+    precision, recall = map_precision_recall(
+        values, grid.origin_xy_m, grid.resolution_m, raster, start_xy
+    )
+    cov = coverage(values, grid.origin_xy_m, grid.resolution_m, raster, start_xy)
+    return precision, recall, cov
+
+
 def slam_block(
     est: Estimator,
     truth: TrajectoryLog,
@@ -98,14 +114,7 @@ def slam_block(
             t_gt,
             true_tag_xy(truth, tag_offset_body_m),
         )
-    precision = recall = cov = None
-    if est.map_frame == "world":  # a map in the odometry frame cannot be laid on the truth
-        grid = est.grid
-        values = grid.values()
-        precision, recall = map_precision_recall(
-            values, grid.origin_xy_m, grid.resolution_m, raster, start_xy
-        )
-        cov = coverage(values, grid.origin_xy_m, grid.resolution_m, raster, start_xy)
+    precision, recall, cov = _map_quality(est, raster, start_xy)
     upd = np.array(graph.update_ms) if graph.update_ms else np.array([np.nan])
     scan = np.array(log.scan_ms) if log.scan_ms else np.array([np.nan])
     block = {

@@ -30,7 +30,6 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from scipy import ndimage
 
 from slam_uav.nav.base import NavInput, transform_xy, wrap_angle
 from slam_uav.nav.frontiers import frontier_cells
@@ -151,12 +150,10 @@ class ExploredRule:
         excursion spots (farthest-point choice), or None when the region is a single spot."""
         if pg.nearest_flyable(here, pg.required_clearance_m) is None:
             return None
-        labels, _ = ndimage.label(pg.flyable)
-        start = pg.nearest_flyable(here, pg.required_clearance_m + pg.resolution_m)
-        if start is None:
+        cells = pg.centre_of(*np.nonzero(pg.flyable))
+        cells = cells[pg.reachable_from(here, cells)]
+        if len(cells) == 0:
             return None
-        rows, cols = np.nonzero(labels == labels[start])
-        cells = pg.centre_of(rows, cols)
         seen = np.array([here, *self.excursions])
         d = np.sqrt(((cells[:, None, :] - seen[None, :, :]) ** 2).sum(axis=-1)).min(axis=1)
         k = int(np.argmax(d))

@@ -60,6 +60,45 @@ def _split(rng, box, min_room, out, walls, doors):
         _split(rng, (r0, k + 1, r1, c1), min_room, out, walls, doors)
 
 
+def _rough_walls(v: np.ndarray, rng, door_mask: np.ndarray, ragged: float) -> None:
+    """Ragged wall faces (bumps into the floor, bites out of the wall, a half-seen skin) and
+    furniture blobs with an unknown shadow, in place; ``ragged`` scales them."""
+    rows, cols = v.shape
+    known_free = v == FREE
+    face = known_free & ndimage.binary_dilation(v == OCCUPIED)
+    bumps = face & (_noise(rng, v.shape, 1.5) < 0.35 * ragged) & ~door_mask
+    v[bumps] = OCCUPIED
+    face2 = (v == FREE) & ndimage.binary_dilation(bumps)
+    v[face2 & (rng.uniform(size=v.shape) < 0.25 * ragged) & ~door_mask] = OCCUPIED
+    outer = (v == OCCUPIED) & ndimage.binary_dilation(v == UNKNOWN)
+    v[outer & (rng.uniform(size=v.shape) < 0.3 * ragged)] = UNKNOWN  # half-seen skin
+    # furniture: small occupied blobs with an unknown shadow, in the seen rooms
+    for _ in range(int(40 * ragged)):
+        r, c = int(rng.integers(rows)), int(rng.integers(cols))
+        hr, hc = (int(x) for x in rng.integers(2, 6, size=2))
+        patch = np.s_[max(0, r - hr) : r + hr, max(0, c - hc) : c + hc]
+        grown = np.s_[max(0, r - hr - 8) : r + hr + 8, max(0, c - hc - 8) : c + hc + 8]
+        if (v[grown] == FREE).all():
+            v[patch] = OCCUPIED
+            shadow = np.s_[max(0, r - hr + 1) : r + hr - 1, max(0, c - hc + 1) : c + hc - 1]
+            v[shadow] = UNKNOWN
+
+
+def _speckle(v: np.ndarray, rng, door_mask: np.ndarray, speckle: float) -> None:
+    """Isolated cells, the noise every real SLAM map carries, in place; ``speckle`` scales it."""
+    u = rng.uniform(size=v.shape)
+    is_free = v == FREE
+    near_wall = ndimage.binary_dilation(v != FREE, iterations=4)
+    keep_doors = ~ndimage.binary_dilation(door_mask, iterations=6)
+    v[is_free & keep_doors & (u < 0.0006 * speckle)] = OCCUPIED
+    v[is_free & keep_doors & (u > 1 - 0.0012 * speckle)] = UNKNOWN
+    v[is_free & near_wall & keep_doors & (np.abs(u - 0.5) < 0.01 * speckle)] = OCCUPIED
+    unknown_near = (v == UNKNOWN) & ndimage.binary_dilation(is_free, iterations=25)
+    v[unknown_near & (u < 0.003 * speckle)] = FREE
+    in_wall = v == OCCUPIED
+    v[in_wall & (u < 0.02 * speckle)] = FREE  # a free cell inside a wall's skin
+
+
 def _noise(rng, shape, sigma):
     """Smooth noise in [0, 1] (Gaussian-filtered uniform noise, rescaled by rank)."""
     field = ndimage.gaussian_filter(rng.uniform(size=shape), sigma)
@@ -116,36 +155,8 @@ def slam_like_map(
     v[free & seen] = FREE
     v[wall & seen] = OCCUPIED
 
-    if ragged > 0:  # ragged wall faces: bumps into the floor and bites out of the wall
-        known_free = v == FREE
-        face = known_free & ndimage.binary_dilation(v == OCCUPIED)
-        bumps = face & (_noise(rng, wall.shape, 1.5) < 0.35 * ragged) & ~door_mask
-        v[bumps] = OCCUPIED
-        face2 = (v == FREE) & ndimage.binary_dilation(bumps)
-        v[face2 & (rng.uniform(size=wall.shape) < 0.25 * ragged) & ~door_mask] = OCCUPIED
-        outer = (v == OCCUPIED) & ndimage.binary_dilation(v == UNKNOWN)
-        v[outer & (rng.uniform(size=wall.shape) < 0.3 * ragged)] = UNKNOWN  # half-seen skin
-        # furniture: small occupied blobs with an unknown shadow, in the seen rooms
-        for _ in range(int(40 * ragged)):
-            r, c = int(rng.integers(rows)), int(rng.integers(cols))
-            hr, hc = (int(x) for x in rng.integers(2, 6, size=2))
-            patch = np.s_[max(0, r - hr) : r + hr, max(0, c - hc) : c + hc]
-            grown = np.s_[max(0, r - hr - 8) : r + hr + 8, max(0, c - hc - 8) : c + hc + 8]
-            if (v[grown] == FREE).all():
-                v[patch] = OCCUPIED
-                shadow = np.s_[max(0, r - hr + 1) : r + hr - 1, max(0, c - hc + 1) : c + hc - 1]
-                v[shadow] = UNKNOWN
-
-    if speckle > 0:  # isolated cells: the noise every real SLAM map carries
-        u = rng.uniform(size=wall.shape)
-        is_free = v == FREE
-        near_wall = ndimage.binary_dilation(v != FREE, iterations=4)
-        keep_doors = ~ndimage.binary_dilation(door_mask, iterations=6)
-        v[is_free & keep_doors & (u < 0.0006 * speckle)] = OCCUPIED
-        v[is_free & keep_doors & (u > 1 - 0.0012 * speckle)] = UNKNOWN
-        v[is_free & near_wall & keep_doors & (np.abs(u - 0.5) < 0.01 * speckle)] = OCCUPIED
-        unknown_near = (v == UNKNOWN) & ndimage.binary_dilation(is_free, iterations=25)
-        v[unknown_near & (u < 0.003 * speckle)] = FREE
-        in_wall = v == OCCUPIED
-        v[in_wall & (u < 0.02 * speckle)] = FREE  # a free cell inside a wall's skin
+    if ragged > 0:
+        _rough_walls(v, rng, door_mask, ragged)
+    if speckle > 0:
+        _speckle(v, rng, door_mask, speckle)
     return SlamLikeMap(v, resolution_m, len(rooms), len(glimpsed))
