@@ -152,7 +152,7 @@ def run_mission(
     rrd_path = (out_dir / "run.rrd" if rrd else None) if isinstance(rrd, bool) else Path(rrd)
     outcome = mission.run_mission(spec, nav, start, cfg, out_dir, rrd_path, progress)
     est = outcome.estimator  # write_outputs writes the estimate and map only with keyframes
-    has_map = est is not None and len(est.keyframe_poses()[0]) > 0
+    has_map = est is not None and len(est.trajectory()) > 0
     return MissionRun(
         results=dict(outcome.results),
         out_dir=out_dir,

@@ -303,9 +303,12 @@ class Mission:
                     reason = "coverage"
                     break
 
-            if on_estimate and setpoint is None and estimator is not None and estimator.log.odom_t:
-                xy, yaw, _ = estimator.flight_estimate()  # hold where the take-off begins
-                setpoint = PositionCommand(float(xy[0]), float(xy[1]), cruise, yaw)
+            ready = estimator is not None and estimator.has_odometry
+            if on_estimate and setpoint is None and ready:
+                here = estimator.flight_estimate()  # hold where the take-off begins
+                setpoint = PositionCommand(
+                    float(here.xy_m[0]), float(here.xy_m[1]), cruise, here.yaw_rad
+                )
             if timers["nav"].due(k) and setpoint is not None:
                 if phase == "takeoff":
                     if (
@@ -434,7 +437,8 @@ class Mission:
                 rotation=out.rotation,
                 body_rate_rps=gyro,
             )
-        xy, yaw, vxy = estimator.flight_estimate()
+        here = estimator.flight_estimate()
+        xy, yaw, vxy = here.xy_m, here.yaw_rad, here.velocity_mps
         # the AHRS stand-in's roll/pitch, turned to the estimated heading
         turn = yaw - _yaw_of(out.rotation)
         c, s = math.cos(turn), math.sin(turn)
@@ -489,12 +493,13 @@ class Mission:
             }
             for i, w in enumerate(sim.quad.rotor_speeds_rads):
                 values[f"rotor_speed_{i}_rads"] = float(w)
-            if estimator is not None and estimator.innovations_m:
-                recent = np.asarray(estimator.innovations_m[-50:])
+            ranges = estimator.range_stats() if estimator is not None else None
+            if ranges is not None and ranges.innovations_m:
+                recent = np.asarray(ranges.innovations_m[-50:])
                 values["uwb_innovation_median_m"] = float(np.median(recent))
                 values["uwb_innovation_p90_abs_m"] = float(np.percentile(np.abs(recent), 90))
-                values["uwb_ranges_rejected_nlos"] = float(estimator.ranges_nlos)
-                values["uwb_ranges_rejected_gate"] = float(estimator.ranges_gated)
+                values["uwb_ranges_rejected_nlos"] = float(ranges.rejected_nlos)
+                values["uwb_ranges_rejected_gate"] = float(ranges.rejected_gate)
             rec.log_scalars(t, frame, values)
         if timers["path"].due(k) and len(trajectory) > 1:
             rec.log_truth_path(t, trajectory.xyz[::PATH_DECIMATION], frame)
@@ -622,15 +627,16 @@ def estimated_pose_3d(est: Estimator) -> tuple[np.ndarray, np.ndarray]:
 
 def record_estimator(rec, t: float, frame: int, est: Estimator) -> None:
     """Keyframe path, loop-closure edges and the 3-sigma position ellipse."""
-    poses = est.graph.poses()
+    keyframes = est.trajectory()
+    poses = keyframes.poses
     z = est.height_m if np.isfinite(est.height_m) else 0.0
     pts = np.column_stack((poses[:, :2], np.full(len(poses), z)))
     rec.log_est_path(t, pts, frame)
     rec.log_keyframes(t, frame, pts)
-    index_of = {int(i): n for n, i in enumerate(est.graph.indices)}
+    index_of = {int(i): n for n, i in enumerate(keyframes.indices)}
     edges = [
         (pts[index_of[a]], pts[index_of[b]])
-        for a, b in est.log.loop_edges
+        for a, b in est.loop_edges()
         if a in index_of and b in index_of
     ]
     rec.log_loop_closures(t, frame, np.array(edges).reshape(-1, 2, 3))
@@ -646,11 +652,13 @@ def write_outputs(outcome: MissionOutcome, out_dir: Path) -> None:
     traj = outcome.trajectory_gt
     write_tum(out_dir / "trajectory_gt.tum", traj.t, traj.xyz, traj.quat_xyzw)
     est = outcome.estimator
-    indices, times, poses = est.keyframe_poses() if est is not None else ([], [], [])
-    if len(indices):  # the map's frame (results: map_frame)
-        heights = np.array([est.keyframe_height(int(i)) for i in indices])
-        xyz = np.column_stack((poses[:, :2], heights))
-        write_tum(out_dir / "trajectory_est.tum", times, xyz, _yaw_quaternions(poses[:, 2]))
+    keyframes = est.trajectory() if est is not None else None
+    if keyframes is not None and len(keyframes):  # the map's frame (results: map_frame)
+        poses = keyframes.poses
+        xyz = np.column_stack((poses[:, :2], keyframes.heights_m))
+        write_tum(
+            out_dir / "trajectory_est.tum", keyframes.times_s, xyz, _yaw_quaternions(poses[:, 2])
+        )
         grid = est.grid
         write_map(out_dir, grid.values(), grid.origin_xy_m, grid.resolution_m)
     atomic_write_text(out_dir / "results.json", json.dumps(outcome.results, indent=2) + "\n")

@@ -78,6 +78,38 @@ COVARIANCE_EVERY = 5
 """Keyframes between marginal covariance refreshes (for the range gate and the planner)."""
 
 
+@dataclass(frozen=True)
+class FlightEstimate:
+    """What the flight controller needs now, map frame."""
+
+    xy_m: np.ndarray  # body position (x, y), m
+    yaw_rad: float  # heading, gyro-propagated since the last scan
+    velocity_mps: np.ndarray  # horizontal velocity (vx, vy), m/s
+
+
+@dataclass(frozen=True)
+class KeyframeTrajectory:
+    """Every keyframe in the map frame: the graph's estimates once aligned, the odometry
+    poses before (:attr:`Estimator.map_frame` says which)."""
+
+    indices: np.ndarray  # (K,) int keyframe indices
+    times_s: np.ndarray  # (K,) sim time the keyframe's scan was taken, s
+    poses: np.ndarray  # (K, 3) body pose (x m, y m, yaw rad)
+    heights_m: np.ndarray  # (K,) sonar height of the body centre, m (0 where unknown)
+
+    def __len__(self) -> int:
+        return len(self.indices)
+
+
+@dataclass(frozen=True)
+class RangeStats:
+    """How the UWB ranges fared so far."""
+
+    innovations_m: tuple[float, ...]  # accepted ranges' innovations, oldest first, m
+    rejected_nlos: int  # ranges dropped as not in line of sight
+    rejected_gate: int  # ranges dropped by the innovation gate
+
+
 @dataclass
 class _PendingRange:
     t: float
@@ -659,17 +691,35 @@ class Estimator:
         kf_pose = self.graph.pose(last)
         return se2.compose(kf_pose, se2.between(self._kf_odom[last], self._last_odom))
 
-    def flight_estimate(self) -> tuple[np.ndarray, float, np.ndarray]:
-        """What the flight controller needs now, map frame: body position (x, y) m, yaw rad
-        (gyro-propagated since the last scan) and horizontal velocity (vx, vy) m/s."""
+    def flight_estimate(self) -> FlightEstimate:
+        """What the flight controller needs now (map frame)."""
         pose = self.current_pose()
         if self._last_odom is None or not self.motion.initialised:
-            return pose[:2].copy(), float(pose[2]), np.zeros(2)
+            return FlightEstimate(pose[:2].copy(), float(pose[2]), np.zeros(2))
         map_from_odom = se2.compose(pose, se2.inverse(self._last_odom))
         xy = se2.transform_points(map_from_odom, self.motion.position_m[None, :])[0]
         velocity = rotate_xy(float(map_from_odom[2]), self.motion.velocity_mps)
         yaw = float(pose[2]) + (self.attitude.yaw() - self._att_yaw_at_scan)
-        return xy, yaw, velocity
+        return FlightEstimate(xy, yaw, velocity)
+
+    def trajectory(self) -> KeyframeTrajectory:
+        """Every keyframe's pose and height in the map frame (what the run writes)."""
+        indices, times, poses = self.keyframe_poses()
+        heights = np.array([self.keyframe_height(int(i)) for i in indices], dtype=float)
+        return KeyframeTrajectory(indices, times, poses, heights)
+
+    def loop_edges(self) -> list[tuple[int, int]]:
+        """Accepted loop closures as (keyframe, older keyframe) index pairs."""
+        return list(self.log.loop_edges)
+
+    def range_stats(self) -> RangeStats:
+        """The UWB ranges' innovations and rejection counts so far."""
+        return RangeStats(tuple(self.innovations_m), self.ranges_nlos, self.ranges_gated)
+
+    @property
+    def has_odometry(self) -> bool:
+        """At least one scan has been registered (the pose estimate exists)."""
+        return self._last_odom is not None
 
     def estimate(self) -> PoseEstimate:
         """What planning may know: the current planar pose, its covariance, the altitude."""

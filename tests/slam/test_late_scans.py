@@ -67,8 +67,9 @@ def test_late_scans_give_the_on_time_estimate(recorded):
     assert on_time.initialised and late.initialised
     np.testing.assert_array_equal(np.array(late.log.odom_pose), np.array(on_time.log.odom_pose))
     np.testing.assert_array_equal(late.current_pose(), on_time.current_pose())
-    for a, b in zip(late.flight_estimate(), on_time.flight_estimate(), strict=True):
-        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    fl, fo = late.flight_estimate(), on_time.flight_estimate()
+    for field in ("xy_m", "yaw_rad", "velocity_mps"):
+        np.testing.assert_array_equal(np.asarray(getattr(fl, field)), getattr(fo, field))
     assert late.graph.num_keyframes == on_time.graph.num_keyframes
     assert late.innovations_m == on_time.innovations_m  # every range met the same state
 
