@@ -34,8 +34,8 @@ PARTS = {
     "estimator UWB": ("estimator.py", "on_uwb"),
     "planner step": (None, "step"),
     "recording": ("recorder.py", None),
-    "coverage evaluator": ("mission.py", "measure"),
-    "writing outputs (map, trajectories, results)": ("mission.py", "write_outputs"),
+    "coverage evaluator": ("evaluation.py", "measure"),
+    "writing outputs (map, trajectories, results)": ("outputs.py", "write_outputs"),
 }
 
 

@@ -2,7 +2,8 @@
 
 Every planner reads a :class:`NavInput` (the estimated pose, the estimated occupancy grid and
 the latest LIDAR scan, all in the *map frame* of the estimator) and returns a
-:class:`~slam_uav.types.VelocityCommand` in that frame. Nothing here knows the simulator or
+:class:`~slam_uav.types.VelocityCommand` in that frame (the scripted tour,
+:mod:`slam_uav.nav.tour`, returns position setpoints). Nothing here knows the simulator or
 the estimator's internals; the mission builds the input from the estimator's outputs.
 
 The map frame can change once, when the estimator aligns its odometry frame with the world
@@ -20,7 +21,7 @@ import numpy as np
 
 from slam_uav.config import Section
 from slam_uav.grid import OccupancyGrid
-from slam_uav.types import LidarScan, Pose2, VelocityCommand
+from slam_uav.types import LidarScan, Pose2, Setpoint
 
 
 @dataclass(frozen=True, slots=True)
@@ -96,7 +97,7 @@ class Planner(Protocol):
     done: bool
     done_reason: str | None
 
-    def step(self, inp: NavInput) -> VelocityCommand: ...
+    def step(self, inp: NavInput) -> Setpoint: ...
 
     def reframe(self, old_in_new: np.ndarray) -> None: ...
 

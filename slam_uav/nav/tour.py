@@ -4,6 +4,12 @@ The carrot moves along the polyline at ``speed_mps`` but waits whenever the vehi
 than ``lead_m`` behind it, so the controller always gets a near, reachable position setpoint
 and the flown path stays on the polyline (which the world's spec keeps clear of obstacles).
 The heading follows the direction of travel so the 270-degree LIDAR looks ahead.
+
+The tour is a :class:`~slam_uav.nav.base.Planner` like the exploration algorithms, but a
+scripted evaluation path (the SLAM benchmark's), not one of them: the mission builds it from
+the world's tour (not through the registry) and flies it on a vehicle whose localisation is
+the truth, without the safety layer (the world's spec keeps the tour clear of obstacles).
+Its commands are position setpoints; it reads only ``t`` and ``pose`` of its input.
 """
 
 from __future__ import annotations
@@ -12,11 +18,15 @@ import math
 
 import numpy as np
 
-from slam_uav.types import PoseEstimate, PositionCommand
+from slam_uav.nav.base import NavInput, NavVisuals
+from slam_uav.types import PositionCommand
 
 
-class TourFollower:
-    """Entry point :meth:`setpoint`; ``done`` once the last waypoint is reached."""
+class TourPlanner:
+    """Entry point :meth:`step`; ``done`` (reason ``tour_complete``) once the last waypoint is
+    reached; ``stops`` counts the waypoints reached."""
+
+    name = "tour"
 
     def __init__(
         self,
@@ -40,8 +50,9 @@ class TourFollower:
         self._lead = lead_m
         self._s = 0.0
         self._t_last: float | None = None
-        self.waypoints_reached = 0
+        self.stops = 0
         self.done = False
+        self.done_reason: str | None = None
 
     def _point_at(self, s: float) -> tuple[np.ndarray, float]:
         """Polyline point at arc length ``s`` and the heading of its segment."""
@@ -53,19 +64,28 @@ class TourFollower:
         a, b = self._pts[i], self._pts[i + 1]
         return a + min(max(frac, 0.0), 1.0) * (b - a), math.atan2(b[1] - a[1], b[0] - a[0])
 
-    def setpoint(self, estimate: PoseEstimate) -> PositionCommand:
-        """Next position setpoint for the vehicle at ``estimate`` (world frame)."""
-        t = estimate.t
+    def step(self, inp: NavInput) -> PositionCommand:
+        """Next position setpoint for the vehicle at ``inp.pose`` (world frame)."""
+        t = inp.t
         dt = 0.0 if self._t_last is None else max(t - self._t_last, 0.0)
         self._t_last = t
-        here = np.array([estimate.pose.x, estimate.pose.y])
+        here = np.array([inp.pose.x, inp.pose.y])
         carrot, heading = self._point_at(self._s)
         if np.hypot(*(carrot - here)) < self._lead:
             self._s = min(self._s + self._speed * dt, self.length_m)
             carrot, heading = self._point_at(self._s)
         # a waypoint counts once the carrot, with the vehicle within lead_m of it, passed it
-        self.waypoints_reached = int(np.searchsorted(self._cum, self._s + 1e-9, side="right"))
+        self.stops = int(np.searchsorted(self._cum, self._s + 1e-9, side="right"))
         last = self._pts[-1]
         if self._s >= self.length_m and np.hypot(*(last - here)) < self._tol:
-            self.done = True
+            self.done, self.done_reason = True, "tour_complete"
         return PositionCommand(float(carrot[0]), float(carrot[1]), self._alt, heading)
+
+    def reframe(self, old_in_new: np.ndarray) -> None:
+        """Never called: the tour flies in the world frame on the true pose."""
+
+    def visuals(self) -> NavVisuals:
+        return NavVisuals(path_xy=self._pts.copy(), goal_xy=self._pts[-1].copy())
+
+    def stats(self) -> dict[str, int]:
+        return {"waypoints_reached": self.stops}

@@ -184,12 +184,7 @@ class WallFollower:
     def step(self, inp: NavInput) -> VelocityCommand:
         cfg = self.cfg
         here = np.array([inp.pose.x, inp.pose.y])
-        if self._last_xy is not None:
-            self._path_m += float(np.hypot(*(here - self._last_xy)))
-        self._last_xy = here
-        if self._last_yaw is not None:
-            self._winding += wrap_angle(inp.pose.yaw - self._last_yaw)
-        self._last_yaw = inp.pose.yaw
+        self._track_motion(inp, here)
         if self.done or inp.scan is None:
             return self._command(0.0, 0.0, 0.0, inp)
         if self._check_circuit(here):  # round an island: leave it
@@ -197,11 +192,7 @@ class WallFollower:
         scan = inp.scan
         ahead = front_distance(scan)
         if self.mode == "turn":
-            err = wrap_angle(self._yaw_goal - inp.pose.yaw)
-            if abs(err) < TURN_DONE_RAD:
-                self.mode = self._after_turn
-            rate = heading_command(inp.pose, self._yaw_goal, cfg.yaw_gain, cfg.max_yaw_rate_rps)
-            return self._command(0.0, 0.0, rate, inp)
+            return self._turning(inp)
         if self._stuck(inp.t, here):
             self._door = None
             self.unstuck += 1
@@ -231,22 +222,44 @@ class WallFollower:
             if wall is not None and perpendicular < cfg.lost_distance_m:
                 self.mode = "follow"
             return self._command(forward, 0.0, 0.0, inp)
-        # follow
+        return self._follow(inp, here, wall, perpendicular, forward)
+
+    def _track_motion(self, inp: NavInput, here: np.ndarray) -> None:
+        """Path flown and heading turned (for the circuit test), from the pose estimates."""
+        if self._last_xy is not None:
+            self._path_m += float(np.hypot(*(here - self._last_xy)))
+        self._last_xy = here
+        if self._last_yaw is not None:
+            self._winding += wrap_angle(inp.pose.yaw - self._last_yaw)
+        self._last_yaw = inp.pose.yaw
+
+    def _turning(self, inp: NavInput) -> VelocityCommand:
+        """Turn in place toward the goal heading; then the mode that follows the turn."""
+        cfg = self.cfg
+        err = wrap_angle(self._yaw_goal - inp.pose.yaw)
+        if abs(err) < TURN_DONE_RAD:
+            self.mode = self._after_turn
+        rate = heading_command(inp.pose, self._yaw_goal, cfg.yaw_gain, cfg.max_yaw_rate_rps)
+        return self._command(0.0, 0.0, rate, inp)
+
+    def _follow(
+        self,
+        inp: NavInput,
+        here: np.ndarray,
+        wall: tuple[float, float] | None,
+        perpendicular: float,
+        forward: float,
+    ) -> VelocityCommand:
+        """Hold ``wall_distance_m`` from the side wall; where it ends, a door or a corner."""
+        cfg = self.cfg
         if self._first_contact is None:
             self._first_contact = here.copy()
             self._path_m = 0.0
             self._winding = 0.0
         if wall is None or perpendicular > cfg.lost_distance_m:
-            door = find_door(scan, self.side, cfg.lost_distance_m)
+            door = find_door(inp.scan, self.side, cfg.lost_distance_m)
             if door is not None:  # an opening with a far side: go through its middle
-                c, s_ = math.cos(inp.pose.yaw), math.sin(inp.pose.yaw)
-                rot = np.array([[c, -s_], [s_, c]])
-                centre, normal = door
-                self._door = (here + rot @ centre, rot @ normal)
-                self._door_stage = 0
-                self.stops += 1
-                self.mode = "door"
-                return self._command(0.0, 0.0, 0.0, inp)
+                return self._enter_door(inp, here, door)
             self.mode, self._advance_from = "advance", here.copy()
             return self._command(min(forward, ADVANCE_SPEED_MPS), 0.0, 0.0, inp)
         angle, distance = wall
@@ -255,6 +268,19 @@ class WallFollower:
         rate = max(-cfg.max_yaw_rate_rps, min(cfg.max_yaw_rate_rps, rate))
         lateral = float(np.clip(self.side * cfg.lateral_gain * err, -0.3, 0.3))
         return self._command(forward, lateral, rate, inp)
+
+    def _enter_door(
+        self, inp: NavInput, here: np.ndarray, door: tuple[np.ndarray, np.ndarray]
+    ) -> VelocityCommand:
+        """Plan the way through a door (``door``: its centre and normal, body frame)."""
+        c, s_ = math.cos(inp.pose.yaw), math.sin(inp.pose.yaw)
+        rot = np.array([[c, -s_], [s_, c]])
+        centre, normal = door
+        self._door = (here + rot @ centre, rot @ normal)
+        self._door_stage = 0
+        self.stops += 1
+        self.mode = "door"
+        return self._command(0.0, 0.0, 0.0, inp)
 
     def _through_door(self, inp: NavInput, here: np.ndarray) -> VelocityCommand:
         """Door plan: to a point ``DOOR_APPROACH_M`` before the door's middle, face through

@@ -111,18 +111,30 @@ class FlightController:
         Written with scalar floats rather than small numpy arrays: this runs at every
         physics step, and numpy's per-call overhead on 3-vectors would cost 5x more.
         """
-        cfg = self.cfg
         r = state.rotation.tolist()
-        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r
-        yaw = math.atan2(r10, r00)
+        r02, r12, r22 = r[0][2], r[1][2], r[2][2]
+        yaw = math.atan2(r[1][0], r[0][0])
         if self._yaw_ref is None:
             self._yaw_ref = yaw
         v_sp, yaw_rate = self.velocity_setpoint(sp, state)
         # keep the yaw reference within reach so a blocked yaw cannot wind up
         self._yaw_ref = yaw + max(-0.5, min(0.5, _wrap(self._yaw_ref + yaw_rate * dt - yaw)))
 
+        fx, fy, fz = self._thrust_per_mass(v_sp, state.velocity_mps.tolist(), dt)
+        rates = self._attitude_rates(fx, fy, fz, r, yaw_rate)
+        tx, ty, tz = self._body_torques(rates, state.body_rate_rps.tolist())
+
+        collective = self.vehicle.mass_kg * (fx * r02 + fy * r12 + fz * r22)
+        return self._mix_to_rotor_speeds(collective, tx, ty, tz)
+
+    def _thrust_per_mass(
+        self, v_sp: tuple[float, float, float], velocity: list[float], dt: float
+    ) -> tuple[float, float, float]:
+        """Velocity PI -> the desired thrust vector per unit mass (world, m/s^2), tilt-limited;
+        integrates the velocity error unless limited (anti-windup)."""
+        cfg = self.cfg
         # velocity PI -> desired acceleration (world)
-        vx, vy, vz = state.velocity_mps.tolist()
+        vx, vy, vz = velocity
         ex, ey, ez = v_sp[0] - vx, v_sp[1] - vy, v_sp[2] - vz
         ix, iy, iz = self._vel_integral
         fx = cfg.vel_kp * ex + cfg.vel_ki * ix
@@ -142,7 +154,15 @@ class FlightController:
                 min(lim, max(-lim, iy + ey * dt)),
                 min(lim, max(-lim, iz + ez * dt)),
             ]
+        return fx, fy, fz
 
+    def _attitude_rates(
+        self, fx: float, fy: float, fz: float, r: list[list[float]], yaw_rate: float
+    ) -> tuple[float, float, float]:
+        """Body-rate setpoints (rad/s) from the geometric attitude error to the rotation whose
+        z axis is the thrust vector at the yaw reference; ``r`` is world-from-body."""
+        cfg = self.cfg
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = r
         # desired rotation: b3 along the thrust vector, b1 toward the desired yaw
         n = math.sqrt(fx * fx + fy * fy + fz * fz)
         b3x, b3y, b3z = fx / n, fy / n, fz / n
@@ -165,15 +185,21 @@ class FlightController:
         rate_x = -cfg.att_kp * e_x
         rate_y = -cfg.att_kp * e_y
         rate_z = -cfg.yaw_kp * e_z + yaw_rate * r22
-        wx, wy, wz = state.body_rate_rps.tolist()
+        return rate_x, rate_y, rate_z
+
+    def _body_torques(
+        self, rates: tuple[float, float, float], body_rate: list[float]
+    ) -> tuple[float, float, float]:
+        """Body torques (N m): P on the inertia-scaled rate error plus the gyroscopic term."""
+        cfg = self.cfg
+        rate_x, rate_y, rate_z = rates
+        wx, wy, wz = body_rate
         jx, jy, jz = self._inertia_f
         k = cfg.rate_kp
         tx = jx * k * (rate_x - wx) + (wy * jz * wz - wz * jy * wy)
         ty = jy * k * (rate_y - wy) + (wz * jx * wx - wx * jz * wz)
         tz = jz * k * (rate_z - wz) + (wx * jy * wy - wy * jx * wx)
-
-        collective = self.vehicle.mass_kg * (fx * r02 + fy * r12 + fz * r22)
-        return self._mix_to_rotor_speeds(collective, tx, ty, tz)
+        return tx, ty, tz
 
     def _mix_to_rotor_speeds(
         self, collective: float, tx: float, ty: float, tz: float

@@ -82,6 +82,19 @@ class Simulator:
         p.setTimeStep(self.dt, physicsClientId=cid)
         p.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=cid)
         self.world = load_world(cid, self.spec)
+        self._place_vehicle(start_index)
+        if cfg.physics.sensor_rays == "mesh":
+            self.ray_scene = RayScene(cid, [self.world.body_id])
+        self._make_sensors(cid if self.ray_scene is None else self.ray_scene.client, seed)
+        self._link_names = {v: k for k, v in self.world.link_index_by_name.items()}
+        self.step_index = 0
+        self.t = 0.0
+        self._state = self.quad.read_state(0.0)
+        self._rotation = quat_to_matrix(self._state.quaternion_xyzw)
+
+    def _place_vehicle(self, start_index: int) -> None:
+        """Load the quadrotor at the start pose, resting on its legs."""
+        cfg, cid = self.cfg, self.client
         start = self.spec.starts[start_index]
         yaw = math.radians(start.yaw_deg)
         self.quad = Quadrotor(
@@ -104,9 +117,11 @@ class Simulator:
             p.getQuaternionFromEuler((0, 0, yaw)),
             physicsClientId=cid,
         )
-        if cfg.physics.sensor_rays == "mesh":
-            self.ray_scene = RayScene(cid, [self.world.body_id])
-        ray_cid = cid if self.ray_scene is None else self.ray_scene.client
+
+    def _make_sensors(self, ray_cid: int, seed: int) -> None:
+        """The sensors (each with its own random stream from ``seed``) and their timers;
+        ``ray_cid`` is the pybullet client their rays are cast in."""
+        cfg = self.cfg
         rng = np.random.default_rng(seed)
         lidar_rng, uwb_rng, sonar_rng, imu_rng = rng.spawn(4)
         hz = cfg.physics.rate_hz
@@ -132,11 +147,6 @@ class Simulator:
         self._lidar_offset = self.quad.lidar_offset_m
         self._sonar_offset = self.quad.sonar_offset_m
         self._tag_offset = self.quad.uwb_tag_offset_m
-        self._link_names = {v: k for k, v in self.world.link_index_by_name.items()}
-        self.step_index = 0
-        self.t = 0.0
-        self._state = self.quad.read_state(0.0)
-        self._rotation = quat_to_matrix(self._state.quaternion_xyzw)
 
     @property
     def state(self) -> GroundTruth:

@@ -441,12 +441,7 @@ def place_anchors(
     """
     free = free_space(spec)
     samples = free_samples(spec, sample_spacing_m, free)
-    sites = candidate_sites(spec, spacing_m, free=free)
-    if max_sites is not None and len(sites) > max_sites:
-        per_site = len(SITE_HEIGHTS_M)
-        stride = math.ceil(len(sites) / max_sites)
-        wall_site = np.arange(len(sites)) // per_site
-        sites = sites[wall_site % stride == 0]
+    sites = _every_kth_site(candidate_sites(spec, spacing_m, free=free), max_sites)
     placed = [tuple(float(v) for v in a) for a in existing]
     used = {round(a[2], 2) for a in placed}
     group = SolidSet.of(spec.solids())
@@ -455,28 +450,13 @@ def place_anchors(
     los = los_matrix(spec, sites, samples, tag_z, solids=group)
     los_i = los.astype(np.int32)
     alive = np.ones(len(sites), dtype=bool)
-    n = len(samples)
     while len(placed) < max_anchors and np.mean(counts >= min_los) < target_fraction:
         p = np.array(placed).reshape(-1, 3)
         if placed:
-            sep = np.hypot(*(sites[:, None, :2] - p[None, :, :2]).transpose(2, 0, 1)).min(1)
-            alive &= sep >= min_separation_m
-        if not alive.any():
+            alive &= _horizontal_gap(sites, p) >= min_separation_m
+        pick = _best_site(sites, los, los_i, alive, counts, min_los, placed_los, p)
+        if pick is None:
             break
-        needy = counts < min_los
-        progress = needy.astype(np.int32) @ los_i
-        completes = (counts == min_los - 1).astype(np.int32) @ los_i
-        score = np.where(alive, progress.astype(float) * (n + 1) + completes, -1.0)
-        if score.max() <= 0:
-            break
-        best = np.flatnonzero(score == score.max())
-        if len(best) > 1 and placed:
-            div = _height_diversity(sites[best], los[:, best] & needy[:, None], placed_los, p)
-            best = best[np.round(div / 0.05) == np.round(div.max() / 0.05)]
-        if len(best) > 1 and placed:
-            spread = np.linalg.norm(sites[best, None, :] - p[None, :, :], axis=2).min(axis=1)
-            best = best[[int(np.argmax(spread))]]
-        pick = int(best[0])
         x, y, z = (float(v) for v in sites[pick])
         z = _unique_height(z, used)
         used.add(z)
@@ -505,3 +485,50 @@ def _height_diversity(
         gap = np.where(rows, dz[t][None, :], np.inf).min(axis=1)
         out[t] = np.where(np.isfinite(gap), gap, hi - lo).mean()
     return out
+
+
+def _every_kth_site(sites: np.ndarray, max_sites: int | None) -> np.ndarray:
+    """Every k-th wall site of ``sites`` (all its heights) so at most ``max_sites`` remain."""
+    if max_sites is None or len(sites) <= max_sites:
+        return sites
+    per_site = len(SITE_HEIGHTS_M)
+    stride = math.ceil(len(sites) / max_sites)
+    wall_site = np.arange(len(sites)) // per_site
+    return sites[wall_site % stride == 0]
+
+
+def _horizontal_gap(sites: np.ndarray, placed: np.ndarray) -> np.ndarray:
+    """Horizontal distance (m) of each site to the nearest placed anchor."""
+    return np.hypot(*(sites[:, None, :2] - placed[None, :, :2]).transpose(2, 0, 1)).min(1)
+
+
+def _best_site(
+    sites: np.ndarray,
+    los: np.ndarray,
+    los_i: np.ndarray,
+    alive: np.ndarray,
+    counts: np.ndarray,
+    min_los: int,
+    placed_los: np.ndarray,
+    placed: np.ndarray,
+) -> int | None:
+    """Index of the next site by :func:`place_anchors`' rule (gain, then samples completed,
+    height diversity, distance to the placed anchors ``placed`` (K, 3), order); None when no
+    live candidate helps."""
+    if not alive.any():
+        return None
+    n = len(counts)
+    needy = counts < min_los
+    progress = needy.astype(np.int32) @ los_i
+    completes = (counts == min_los - 1).astype(np.int32) @ los_i
+    score = np.where(alive, progress.astype(float) * (n + 1) + completes, -1.0)
+    if score.max() <= 0:
+        return None
+    best = np.flatnonzero(score == score.max())
+    if len(best) > 1 and len(placed):
+        div = _height_diversity(sites[best], los[:, best] & needy[:, None], placed_los, placed)
+        best = best[np.round(div / 0.05) == np.round(div.max() / 0.05)]
+    if len(best) > 1 and len(placed):
+        spread = np.linalg.norm(sites[best, None, :] - placed[None, :, :], axis=2).min(axis=1)
+        best = best[[int(np.argmax(spread))]]
+    return int(best[0])

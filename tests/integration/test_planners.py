@@ -8,10 +8,10 @@ import json
 import numpy as np
 import pytest
 
-from slam_uav import mission as mission_mod
 from slam_uav.config import load_config
 from slam_uav.errors import UserError
 from slam_uav.mission import Mission
+from slam_uav.mission import localisation as mission_mod
 from slam_uav.world.world_spec import load_world_spec
 
 

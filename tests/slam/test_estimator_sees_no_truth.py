@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from slam_uav import mission as mission_mod
 from slam_uav.config import load_config
 from slam_uav.mission import Mission
+from slam_uav.mission import vehicle as mission_mod
 from slam_uav.types import UwbEpoch
 from slam_uav.world.world_spec import load_world_spec
 

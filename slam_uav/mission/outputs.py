@@ -1,0 +1,75 @@
+"""A mission's files: results.json, the trajectories and the estimated map (atomic writes)."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from slam_uav.config import Config
+from slam_uav.errors import UserError
+from slam_uav.io.atomic import atomic_write_text
+from slam_uav.io.map_server import write_map
+from slam_uav.io.tum import write_tum
+from slam_uav.mission.mission import Mission, MissionOutcome
+from slam_uav.mission.recording import yaw_quaternions
+from slam_uav.viz.recorder import RerunRecorder
+from slam_uav.world.world_source import resolve_world
+from slam_uav.world.world_spec import WorldSpec
+
+
+def write_outputs(outcome: MissionOutcome, out_dir: Path) -> None:
+    """results.json, the trajectories and the estimated map, each written atomically."""
+    traj = outcome.trajectory_gt
+    write_tum(out_dir / "trajectory_gt.tum", traj.t, traj.xyz, traj.quat_xyzw)
+    est = outcome.estimator
+    keyframes = est.trajectory() if est is not None else None
+    if keyframes is not None and len(keyframes):  # the map's frame (results: map_frame)
+        poses = keyframes.poses
+        xyz = np.column_stack((poses[:, :2], keyframes.heights_m))
+        write_tum(
+            out_dir / "trajectory_est.tum", keyframes.times_s, xyz, yaw_quaternions(poses[:, 2])
+        )
+        grid = est.grid
+        write_map(out_dir, grid.values(), grid.origin_xy_m, grid.resolution_m)
+    atomic_write_text(out_dir / "results.json", json.dumps(outcome.results, indent=2) + "\n")
+
+
+def prepare_output_dir(out_dir: Path) -> None:
+    """Create the output directory and prove it is writable, before any work is done."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        probe = out_dir / ".write_probe"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise UserError(f"output directory {out_dir} is not writable: {exc.strerror}") from None
+
+
+def run_mission(
+    world: str | Path | WorldSpec,
+    nav: str,
+    start: int,
+    cfg: Config,
+    out_dir: Path,
+    rrd_path: Path | None,
+    progress: Callable[[float, float], None] | None = None,
+) -> MissionOutcome:
+    """Validate inputs, fly one mission, write its outputs into ``out_dir``.
+
+    ``world`` is anything :func:`~slam_uav.world.world_source.resolve_world` accepts, or a
+    spec ready to load (:func:`slam_uav.api.load_world`)."""
+    spec = world if isinstance(world, WorldSpec) else resolve_world(world)
+    mission = Mission(spec, nav, start, cfg, progress=progress)  # validates before any write
+    prepare_output_dir(out_dir)
+    if rrd_path is not None:
+        prepare_output_dir(rrd_path.parent)
+        mission.recorder = RerunRecorder(
+            rrd_path, recording_id=f"{spec.name}-{nav}-{start}-{cfg.seed}"
+        )
+    with mission.recorder:
+        outcome = mission.run()
+    write_outputs(outcome, out_dir)
+    return outcome

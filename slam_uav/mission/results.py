@@ -1,0 +1,147 @@
+"""``results.json`` of a mission, built from its parts once the loop has ended."""
+
+from __future__ import annotations
+
+import functools
+import math
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from slam_uav import __version__
+from slam_uav.errors import UserError
+from slam_uav.eval.slam_metrics import slam_block
+from slam_uav.eval.trajectory import path_length_m
+from slam_uav.mission.evaluation import VehicleEvaluation
+from slam_uav.mission.vehicle import Vehicle
+from slam_uav.nav import registry
+from slam_uav.nav.base import Planner
+from slam_uav.nav.safety import SafetyLayer
+
+
+@functools.cache
+def git_commit() -> str | None:
+    """Commit of the source tree this code runs from, if it is a git checkout, with
+    ``+dirty`` when tracked files differ from it. Cached: the first call of a process fixes it
+    (call it before long work so that later commits do not relabel what ran)."""
+
+    def git(*args: str) -> str:
+        out = subprocess.run(
+            ["git", *args],
+            cwd=Path(__file__).parent,
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=False,
+        )
+        return out.stdout.strip()
+
+    try:
+        commit = git("rev-parse", "--short", "HEAD")
+        dirty = bool(git("status", "--porcelain", "--untracked-files=no"))
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if not commit:
+        return None
+    return commit + ("+dirty" if dirty else "")
+
+
+@dataclass(frozen=True)
+class RunIdentity:
+    """What was run: the world, the navigation, the start, the seed and the sim-time limit."""
+
+    world: str
+    nav: str
+    start: int
+    seed: int
+    time_limit_s: float
+    coverage_complete: float
+    start_xy: tuple[float, float]
+    #: the scripted tour: completed at its last waypoint (no coverage verdict, no nav_stats)
+    scripted: bool
+
+
+def build_results(
+    run: RunIdentity,
+    vehicle: Vehicle,
+    evaluation: VehicleEvaluation,
+    reason: str,
+    sim_time_s: float,
+    wall_time_s: float,
+) -> dict[str, Any]:
+    """``results.json`` of a finished single-vehicle run. Calls the estimator's
+    :meth:`~slam_uav.slam.estimator.Estimator.finish` (the end-of-run alignment and the settled
+    map) before anything is measured."""
+    est, planner = vehicle.estimator, vehicle.planner
+    slam, coverage = None, None
+    completed = run.scripted and reason == "tour_complete"
+    if est is not None:
+        est.finish()
+        slam, coverage = slam_block(
+            est,
+            evaluation.trajectory,
+            vehicle.sim.quad.uwb_tag_offset_m,
+            evaluation.coverage.raster,
+            run.start_xy,
+        )
+        written = evaluation.written_map_coverage(sim_time_s, vehicle)
+        if not run.scripted and written is not None:
+            completed = written >= run.coverage_complete
+    label = f"planner '{run.nav}'"
+    return {
+        "world": run.world,
+        "nav": run.nav,
+        "start": run.start,
+        "seed": run.seed,
+        "completed": completed,
+        "reason": reason,
+        "sim_time_s": round(sim_time_s, 6),
+        "distance_m": round(path_length_m(evaluation.trajectory.xyz), 4),
+        "coverage": coverage,
+        "collisions": evaluation.collisions.count,
+        "stops": planner.stops,
+        "ate_rmse_m": None if slam is None else slam["ate_fused_m"],
+        "wall_time_s": round(wall_time_s, 3),
+        "real_time_factor": round(sim_time_s / wall_time_s, 3) if wall_time_s > 0 else None,
+        "slam": slam,
+        "localisation": vehicle.localisation.name,
+        "time_limit_s": run.time_limit_s,
+        "coverage_series": evaluation.coverage.series,
+        "stop_events": evaluation.stop_events,
+        "nav_stats": None if vehicle.safety is None else nav_stats(planner, vehicle.safety, label),
+        "map_frame": None if est is None else est.map_frame,
+        **flight_results(vehicle),
+        "collision_events": [
+            {"t": round(te, 4), "link": name} for te, name in evaluation.collisions.events
+        ],
+        "version": __version__,
+        "commit": git_commit(),
+    }
+
+
+def flight_results(vehicle: Vehicle) -> dict[str, Any]:
+    """Take-off time and what the rotors were asked for."""
+    rotors = vehicle.rotors
+    takeoff = vehicle.takeoff_time_s
+    return {
+        "takeoff_time_s": None if takeoff is None else round(takeoff, 4),
+        "max_rotor_speed_rads": round(rotors.max_speed_rads, 3),
+        "rotor_saturation_fraction": round(rotors.saturation_fraction, 6),
+    }
+
+
+def nav_stats(planner: Planner, safety: SafetyLayer, label: str = "planner") -> dict[str, Any]:
+    """Safety-layer counters and the planner's own (:meth:`Planner.stats`) for results.json."""
+    stats: dict[str, Any] = {
+        "safety_interventions": safety.interventions,
+        "min_obstacle_distance_m": (
+            round(safety.min_obstacle_m, 4) if math.isfinite(safety.min_obstacle_m) else None
+        ),
+    }
+    own = registry.check_stats(planner.stats(), label)
+    taken = sorted(stats.keys() & own.keys())
+    if taken:
+        raise UserError(f"{label}: stats() names the safety layer's {', '.join(taken)}")
+    stats.update(own)
+    return stats
