@@ -9,8 +9,9 @@ and is written to a temporary name and renamed, so a record is either complete o
 record whose checksum or key does not match (a truncated or edited file) is *corrupt*: it is
 not trusted, it is counted, and its run is done again.
 
-The key (:func:`run_key`) is the SHA-256 of the canonical JSON of the run's spec (kind, world,
-algorithm or variant, start, seed), the fully resolved configuration (every default included,
+The key (:func:`run_key`) is the SHA-256 of the canonical JSON of the run's spec
+(:meth:`RunSpec.as_dict <slam_uav.bench.spec.RunSpec.as_dict>`: kind, world, algorithm or
+variant, start, seed, overrides), the fully resolved configuration (every default included,
 so a changed default changes the key), the world's content and the code version (package
 version and git commit). Running the same sweep twice finds every finished run; changing any of
 these reruns exactly the runs it affects. The code version includes a hash of the package's
@@ -24,10 +25,10 @@ import functools
 import hashlib
 import json
 from collections.abc import Iterator
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from slam_uav.bench.spec import RunSpec
 from slam_uav.io.atomic import atomic_write_text
 
 
@@ -37,32 +38,8 @@ def canonical_json(value: Any) -> str:
 
 
 def sha256_hex(text: str) -> str:
+    """SHA-256 of ``text`` (UTF-8) as 64 hex digits."""
     return hashlib.sha256(text.encode()).hexdigest()
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    """What one run is: ``kind`` "nav" (``algorithm`` a planner) or "slam" (``algorithm`` a
-    bench-slam variant), and the config overrides applied on top of the defaults."""
-
-    kind: str
-    world: str
-    algorithm: str
-    start: int
-    seed: int
-    overrides: tuple[str, ...] = field(default_factory=tuple)
-
-    def as_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["overrides"] = list(self.overrides)
-        return d
-
-    @staticmethod
-    def from_dict(d: dict[str, Any]) -> RunSpec:
-        return RunSpec(
-            d["kind"], d["world"], d["algorithm"], int(d["start"]), int(d["seed"]),
-            tuple(d.get("overrides", ())),
-        )  # fmt: skip
 
 
 @functools.cache

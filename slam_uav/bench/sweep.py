@@ -1,6 +1,6 @@
 """Sweeps through the result store, on a local process pool or a Ray cluster.
 
-:func:`run_sweep` takes a list of :class:`~slam_uav.bench.store.RunSpec`, finds the ones the
+:func:`run_sweep` takes a list of :class:`~slam_uav.bench.spec.RunSpec`, finds the ones the
 store already holds (finished, or failed unless ``retry_failed``), runs the rest on the chosen
 executor and saves each record the moment its run returns, in the driver process: an
 interrupted sweep (Ctrl-C, a killed worker, a lost node) keeps every run that finished, and
@@ -21,37 +21,20 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from slam_uav.bench.store import ResultStore, RunSpec, code_version, run_key
+from slam_uav.bench.runs import execute
+from slam_uav.bench.spec import RunSpec
+from slam_uav.bench.store import ResultStore, code_version, run_key
 from slam_uav.errors import UserError
 
 EXECUTORS = ("local", "ray")
 
 
-def execute(spec: RunSpec) -> dict[str, Any]:
-    """Run one spec in this process (module level: picklable for any executor). The result
-    carries this process's code version under ``"code"``."""
-    if spec.kind == "nav":
-        from slam_uav.bench.nav import NavCase, run_nav_case
-
-        case = NavCase(spec.world, spec.algorithm, spec.start, spec.seed)
-        result = run_nav_case(case, spec.overrides)
-    elif spec.kind == "slam":
-        from slam_uav.bench.slam import Case, run_case
-
-        result = run_case(Case(spec.world, spec.seed, spec.algorithm), spec.overrides)
-    else:
-        raise ValueError(f"unknown run kind {spec.kind!r}")
-    return {**result, "code": code_version()}
-
-
 def resolved_inputs(spec: RunSpec) -> tuple[dict[str, Any], dict[str, Any]]:
     """The fully resolved config and the world's content of ``spec`` (JSON-able dicts)."""
     from slam_uav.config import load_config
-    from slam_uav.eval.slam_bench import VARIANTS
     from slam_uav.world.world_source import resolve_world
 
-    extra = VARIANTS[spec.algorithm] if spec.kind == "slam" else []
-    cfg = load_config(None, [*spec.overrides, f"seed={spec.seed}", *extra])
+    cfg = load_config(None, spec.config_overrides())
     world = resolve_world(spec.world)
     return cfg.model_dump(mode="json"), world.model_dump(mode="json")
 

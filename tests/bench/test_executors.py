@@ -8,7 +8,8 @@ import sys
 
 import pytest
 
-from slam_uav.bench.store import ResultStore, RunSpec
+from slam_uav.bench.spec import RunSpec
+from slam_uav.bench.store import ResultStore
 from slam_uav.bench.sweep import run_sweep
 
 TIMING = ("wall_time_s", "real_time_factor")

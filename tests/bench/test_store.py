@@ -7,7 +7,8 @@ import json
 
 import pytest
 
-from slam_uav.bench.store import ResultStore, RunSpec, code_version, run_key
+from slam_uav.bench.spec import RunSpec
+from slam_uav.bench.store import ResultStore, code_version, run_key
 from slam_uav.bench.sweep import resolved_inputs, run_sweep
 
 SPECS = [
