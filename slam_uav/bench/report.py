@@ -1,7 +1,9 @@
-"""Tables, figures and the columnar file of a sweep, from its results (fresh or stored).
+"""The report of a sweep: its tables, figures and columnar files, from its runs (fresh or stored).
 
 Used by ``slam-uav bench nav|slam`` after a sweep and by ``slam-uav report DIR``, which
-rebuilds everything from the result store without running anything.
+rebuilds everything from the result store without running anything. The rows and the table
+text come from :mod:`slam_uav.eval`, the figures from :mod:`slam_uav.viz.figures`; the files
+are written here, through :mod:`slam_uav.bench.files`.
 """
 
 from __future__ import annotations
@@ -9,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from slam_uav.io.atomic import atomic_path, atomic_write_text
+from slam_uav.bench import files
 
 
 def commits_of(results: list[dict[str, Any]]) -> str | None:
@@ -18,51 +20,55 @@ def commits_of(results: list[dict[str, Any]]) -> str | None:
     return ", ".join(commits) if commits else None
 
 
-def write_parquet(rows: list[dict[str, Any]], path: Path) -> None:
-    """``rows`` (flat dicts) as one Parquet table, written atomically (pandas/polars read it)."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    table = pa.Table.from_pylist(rows)
-    with atomic_path(path) as tmp:
-        pq.write_table(table, tmp)
+def _write_tables(rows, fields, runs_json, table: str, out: Path) -> None:
+    """results.csv, results.parquet, runs.json and table.md."""
+    files.write_csv(rows, fields, out / "results.csv")
+    files.write_parquet(rows, out / "results.parquet")
+    files.write_json(runs_json, out / "runs.json")
+    files.write_text(table, out / "table.md")
 
 
 def nav_report(runs: list[dict[str, Any]], out: Path) -> str:
     """results.csv, results.parquet, table.md, runs.json and per-world figures; the table."""
-    from slam_uav.eval.nav_bench import row_of, table_markdown, write_csv, write_runs_json
+    from slam_uav.eval.nav_bench import CSV_FIELDS, row_of, table_markdown
+
+    rows = [row_of(r) for r in runs]
+    table = table_markdown(rows, commits_of(runs))
+    _write_tables(rows, CSV_FIELDS, runs, table, out)
+    for world in sorted({r["case"]["world"] for r in runs}):
+        _nav_figures(runs, world, out)
+    return table
+
+
+def _nav_figures(runs: list[dict[str, Any]], world: str, out: Path) -> None:
+    """WORLD_trajectories.png, WORLD_stops.png and WORLD_coverage.png."""
     from slam_uav.viz.figures import plot_nav_coverage, plot_nav_stops, plot_nav_trajectories
     from slam_uav.world.truth_map import truth_raster
     from slam_uav.world.world_source import resolve_world, world_label
 
-    rows = [row_of(r) for r in runs]
-    write_csv(rows, out / "results.csv")
-    write_parquet(rows, out / "results.parquet")
-    write_runs_json(runs, out / "runs.json")
-    table = table_markdown(rows, commits_of(runs))
-    atomic_write_text(out / "table.md", table)
-    for world in sorted({r["case"]["world"] for r in runs}):
-        raster = truth_raster(resolve_world(world))
-        label = world_label(world)  # a world given as a path names its figures by its stem
-        plot_nav_trajectories(
-            runs, world, raster.occupied, raster.origin_xy_m, raster.resolution_m,
-            out / f"{label}_trajectories.png",
-        )  # fmt: skip
-        plot_nav_stops(runs, world, out / f"{label}_stops.png")
-        plot_nav_coverage(runs, world, out / f"{label}_coverage.png")
-    return table
+    raster = truth_raster(resolve_world(world))
+    label = world_label(world)  # a world given as a path names its figures by its stem
+    trajectories = plot_nav_trajectories(
+        runs, world, raster.occupied, raster.origin_xy_m, raster.resolution_m
+    )
+    files.save_figure(trajectories, out / f"{label}_trajectories.png")
+    files.save_figure(plot_nav_stops(runs, world), out / f"{label}_stops.png")
+    files.save_figure(plot_nav_coverage(runs, world), out / f"{label}_coverage.png")
 
 
 def slam_report(runs: list[dict[str, Any]], out: Path) -> str:
     """results.csv, results.parquet, table.md, runs.json and position_error.png; the table."""
-    from slam_uav.eval.slam_bench import rows_of, table_markdown, write_csv, write_runs_json
+    from slam_uav.eval.slam_bench import CSV_FIELDS, rows_of, table_markdown
     from slam_uav.viz.figures import plot_slam_errors
 
     rows = [row for run in runs for row in rows_of(run)]
-    write_csv(rows, out / "results.csv")
-    write_parquet(rows, out / "results.parquet")
-    write_runs_json(runs, out / "runs.json")
     table = table_markdown(rows, commits_of(runs))
-    atomic_write_text(out / "table.md", table)
-    plot_slam_errors(runs, out / "position_error.png")
+    without_series = [{"case": r["case"], "results": r["results"]} for r in runs]
+    _write_tables(rows, CSV_FIELDS, without_series, table, out)
+    files.save_figure(plot_slam_errors(runs), out / "position_error.png")
     return table
+
+
+def report_of(kind: str, runs: list[dict[str, Any]], out: Path) -> str:
+    """The report of a sweep of ``kind`` ("nav" or "slam") written into ``out``; the table."""
+    return nav_report(runs, out) if kind == "nav" else slam_report(runs, out)

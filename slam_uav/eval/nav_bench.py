@@ -1,17 +1,17 @@
-"""Tables for ``slam-uav bench nav`` (the runner is :mod:`slam_uav.bench.nav`).
+"""Tables for ``slam-uav bench nav`` (the runner is :func:`slam_uav.bench.runs.run_nav`).
 
 One row per mission: world, algorithm, start, seed and what results.json measured. The
 Markdown table gives, per world and algorithm, the completion rate, mean ± sample standard
 deviation of distance (true path, m) and time (sim s) over the runs, coverage, collisions,
 stops and ATE, beside the paper's own Tables 1 and 2 (Oral, Turgut, Arikan 2020: means and
 standard deviations over ten start positions in Gazebo).
+
+Rows and table text only: the files are written by :mod:`slam_uav.bench.files`.
 """
 
 from __future__ import annotations
 
 import io
-import json
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -170,16 +170,3 @@ def summary_markdown(rows: list[dict[str, Any]]) -> str:
         )
     out.write("\nDistributions: median [10th, 90th percentile] over the runs.\n\n")
     return out.getvalue()
-
-
-def write_csv(rows: list[dict[str, Any]], path: Path) -> None:
-    from slam_uav.io.atomic import atomic_write_csv
-
-    atomic_write_csv(path, rows, CSV_FIELDS)
-
-
-def write_runs_json(runs: list[dict[str, Any]], path: Path) -> None:
-    """Every run's case, results and decimated true path (what the figures are drawn from)."""
-    from slam_uav.io.atomic import atomic_write_text
-
-    atomic_write_text(path, json.dumps(runs))

@@ -1,4 +1,4 @@
-"""Tables for ``slam-uav bench slam`` (the runner is :mod:`slam_uav.bench.slam`).
+"""Tables for ``slam-uav bench slam`` (the runner is :func:`slam_uav.bench.runs.run_slam`).
 
 Each case is one tour mission (recording off) with one estimator configuration; the tour is
 flown on the true planar state, so the same world and seed give the same flight and the same
@@ -10,13 +10,13 @@ data. From each run:
 * ``fused+lc`` run: the same with loop closures;
 * ``faults`` run: fused + loop closures with 30 % UWB dropout and 20 % NLOS/multipath ranges
   (trilateration under the same faults is reported too).
+
+Rows and table text only: the files are written by :mod:`slam_uav.bench.files`.
 """
 
 from __future__ import annotations
 
 import io
-import json
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -142,17 +142,3 @@ def table_markdown(rows: list[dict[str, Any]], commit: str | None) -> str:
             )
         out.write("\n")
     return out.getvalue()
-
-
-def write_csv(rows: list[dict[str, Any]], path: Path) -> None:
-    from slam_uav.io.atomic import atomic_write_csv
-
-    atomic_write_csv(path, rows, CSV_FIELDS)
-
-
-def write_runs_json(runs: list[dict[str, Any]], path: Path) -> None:
-    from slam_uav.io.atomic import atomic_write_text
-
-    atomic_write_text(
-        path, json.dumps([{"case": r["case"], "results": r["results"]} for r in runs])
-    )

@@ -1,24 +1,18 @@
-"""Matplotlib figures for benchmark reports (PNG, headless Agg backend)."""
+"""Matplotlib figures for benchmark reports (headless Agg backend).
+
+Each function draws from a sweep's runs and returns the :class:`~matplotlib.figure.Figure`;
+it writes nothing. The caller saves and closes it (:func:`slam_uav.bench.files.save_figure`).
+"""
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-
-from slam_uav.io.atomic import atomic_path  # noqa: E402
-
-
-def _save(fig: Any, path: Path) -> None:
-    """Write ``fig`` as a PNG atomically and free it."""
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=110, format="png")
-    plt.close(fig)
-
+from matplotlib.figure import Figure  # noqa: E402
 
 SERIES_STYLE = {
     "odometry": ("KISS-ICP odometry only", "tab:orange"),
@@ -28,7 +22,7 @@ SERIES_STYLE = {
 }
 
 
-def plot_slam_errors(runs: list[dict[str, Any]], path: Path, seed: int | None = None) -> None:
+def plot_slam_errors(runs: list[dict[str, Any]], seed: int | None = None) -> Figure:
     """Position error over time per world (one panel each) for the ``fused`` variant runs of
     one seed (the lowest by default), plus ``fused+lc`` as its own line."""
     worlds = sorted({r["case"]["world"] for r in runs})
@@ -60,7 +54,7 @@ def plot_slam_errors(runs: list[dict[str, Any]], path: Path, seed: int | None = 
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
-    _save(fig, path)
+    return fig
 
 
 NAV_STYLE = {
@@ -81,8 +75,7 @@ def plot_nav_trajectories(
     occupied: Any,
     origin_xy_m: tuple[float, float],
     resolution_m: float,
-    path: Path,
-) -> None:
+) -> Figure:
     """The world's walls (truth raster ``occupied``, rows = y) with every run's true path, one
     panel per algorithm (the paper's Figs. 3 and 6); start points marked."""
     import numpy as np
@@ -112,10 +105,10 @@ def plot_nav_trajectories(
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
     fig.tight_layout()
-    _save(fig, path)
+    return fig
 
 
-def plot_nav_stops(runs: list[dict[str, Any]], world: str, path: Path) -> None:
+def plot_nav_stops(runs: list[dict[str, Any]], world: str) -> Figure:
     """Time and distance at each stop: mean and standard deviation over runs, per algorithm
     (the paper's Figs. 4-5 and 7-8). Stop k is averaged over the runs that reached it."""
     import numpy as np
@@ -149,10 +142,10 @@ def plot_nav_stops(runs: list[dict[str, Any]], world: str, path: Path) -> None:
         ax.legend()
     fig.suptitle(f"{world}: time and distance at each stop (mean ± std over runs)")
     fig.tight_layout()
-    _save(fig, path)
+    return fig
 
 
-def plot_nav_coverage(runs: list[dict[str, Any]], world: str, path: Path) -> None:
+def plot_nav_coverage(runs: list[dict[str, Any]], world: str) -> Figure:
     """Coverage of the reachable free space against time, every run, per algorithm."""
     fig, ax = plt.subplots(figsize=(8, 4.2))
     seen = set()
@@ -176,4 +169,4 @@ def plot_nav_coverage(runs: list[dict[str, Any]], world: str, path: Path) -> Non
     ax.legend()
     ax.set_title(f"{world}: coverage over time")
     fig.tight_layout()
-    _save(fig, path)
+    return fig
