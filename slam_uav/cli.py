@@ -162,62 +162,55 @@ def run_cmd(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="no progress display")] = False,
 ) -> None:
     """Fly one headless mission and write results.json, trajectories and run.rrd."""
-
     from slam_uav.mission import run_mission
 
     overrides = [f"seed={seed}", *(set_ or [])]
     if max_time is not None:
         overrides.append(f"mission.max_time_s={max_time}")
     cfg = load_config(config, overrides)
-    nav_label = nav.rpartition(":")[2]  # package.module:ClassName -> ClassName
-    out_dir = (
-        out
-        if out is not None
-        else Path("runs") / f"{Path(world).stem}-{nav_label}-s{start}-seed{seed}"
-    )
+    out_dir = out if out is not None else _run_dir(world, nav, start, seed)
     rrd_path = None if no_rrd else (rrd if rrd is not None else out_dir / "run.rrd")
+    progress = _mission_progress(disable=quiet or not console.is_terminal)
+    with progress:
+        total_s = cfg.mission.time_limit_for(Path(world).stem)
+        task = progress.add_task(f"{Path(world).stem} {nav}", total=total_s, rtf="")
 
-    progress = Progress(
+        def report(t: float, rtf: float) -> None:
+            progress.update(task, completed=t, rtf=f"{rtf:.1f}x real time")
+
+        outcome = run_mission(world, nav, start, cfg, out_dir, rrd_path, report)
+    table = Table(title=f"mission {out_dir}", show_header=False)
+    for key in RUN_SUMMARY_KEYS:
+        table.add_row(key, json.dumps(outcome.results.get(key)))
+    out_console.print(table)
+    out_console.print(f"wrote {out_dir / 'results.json'}" + (f", {rrd_path}" if rrd_path else ""))
+
+
+def _run_dir(world: str, nav: str, start: int, seed: int) -> Path:
+    """The default output folder of a run: ``runs/WORLD-NAV-sSTART-seedSEED``."""
+    nav_label = nav.rpartition(":")[2]  # package.module:ClassName -> ClassName
+    return Path("runs") / f"{Path(world).stem}-{nav_label}-s{start}-seed{seed}"
+
+
+RUN_SUMMARY_KEYS = (
+    "world", "nav", "start", "seed", "completed", "reason", "sim_time_s", "distance_m",
+    "coverage", "collisions", "stops", "ate_rmse_m", "wall_time_s", "real_time_factor",
+)  # fmt: skip
+"""The results.json keys `slam-uav run` prints."""
+
+
+def _mission_progress(disable: bool) -> Progress:
+    """The progress bar of one mission: sim time done of the limit, and the real-time factor."""
+    return Progress(
         TextColumn("[bold]{task.description}"),
         BarColumn(),
         TextColumn("sim {task.completed:.0f}/{task.total:.0f} s"),
         TextColumn("{task.fields[rtf]}"),
         TimeElapsedColumn(),
         console=console,
-        disable=quiet or not console.is_terminal,
+        disable=disable,
         transient=True,
     )
-    with progress:
-        task = progress.add_task(
-            f"{Path(world).stem} {nav}", total=cfg.mission.time_limit_for(Path(world).stem), rtf=""
-        )
-
-        def report(t: float, rtf: float) -> None:
-            progress.update(task, completed=t, rtf=f"{rtf:.1f}x real time")
-
-        outcome = run_mission(world, nav, start, cfg, out_dir, rrd_path, report)
-    res = outcome.results
-    keys = (
-        "world",
-        "nav",
-        "start",
-        "seed",
-        "completed",
-        "reason",
-        "sim_time_s",
-        "distance_m",
-        "coverage",
-        "collisions",
-        "stops",
-        "ate_rmse_m",
-        "wall_time_s",
-        "real_time_factor",
-    )
-    table = Table(title=f"mission {out_dir}", show_header=False)
-    for key in keys:
-        table.add_row(key, json.dumps(res.get(key)))
-    out_console.print(table)
-    out_console.print(f"wrote {out_dir / 'results.json'}" + (f", {rrd_path}" if rrd_path else ""))
 
 
 @app.command("planners")
@@ -244,15 +237,6 @@ bench_app = typer.Typer(no_args_is_help=True, help="Sweeps over worlds, seeds an
 app.add_typer(bench_app, name="bench")
 
 
-def _int_list(text: str, what: str) -> list[int]:
-    try:
-        return [int(x) for x in text.split(",") if x.strip()]
-    except ValueError:
-        raise UserError(
-            f"{what} must be a comma-separated list of integers, got '{text}'"
-        ) from None
-
-
 EXECUTOR_HELP = "where runs execute: local (process pool) or ray (a Ray cluster)"
 WORLDS_HELP = (
     "comma-separated worlds: names, world spec / map_server .yaml or HouseExpo .json paths, "
@@ -268,6 +252,18 @@ AddressOption = Annotated[str | None, typer.Option(help="Ray cluster address (HO
 RetryFailedOption = Annotated[bool, typer.Option("--retry-failed", help="rerun failed runs")]
 
 
+def _sweep_progress(label: str) -> Progress:
+    """The progress bar of a sweep: runs done of all, and the last run's outcome."""
+    return Progress(
+        TextColumn(f"[bold]{label}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TextColumn("{task.fields[last]}"),
+        TimeElapsedColumn(),
+        console=console,
+    )
+
+
 def _stored_sweep(
     specs: list,
     out: Path,
@@ -277,26 +273,12 @@ def _stored_sweep(
     retry_failed: bool,
     label: str,
 ) -> list[dict]:
-    """Run ``specs`` through the result store in ``out/store``; the ok runs' results."""
-    import os
+    """Run ``specs`` through the result store in ``out/store`` with a progress bar, print what
+    the sweep did; the ok runs' results."""
+    from slam_uav.bench.folder import check_executor, run_stored_sweep
 
-    from slam_uav.bench.store import ResultStore
-    from slam_uav.bench.sweep import EXECUTORS, run_sweep
-
-    if executor not in EXECUTORS:
-        raise UserError(f"unknown executor '{executor}' (known: {', '.join(EXECUTORS)})")
-    if address is not None and executor != "ray":
-        raise UserError("--address is for --executor ray")
-    store = ResultStore(out / "store")
-    n_jobs = jobs if jobs > 0 else (os.cpu_count() or 1)
-    progress = Progress(
-        TextColumn(f"[bold]{label}"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total}"),
-        TextColumn("{task.fields[last]}"),
-        TimeElapsedColumn(),
-        console=console,
-    )
+    check_executor(executor, address)
+    progress = _sweep_progress(label)
     with progress:
         task = progress.add_task(label, total=len(specs), last="")
 
@@ -307,7 +289,7 @@ def _stored_sweep(
                 last=f"{spec.world} {spec.algorithm} start {spec.start} seed {spec.seed}: {status}",
             )
 
-        report = run_sweep(specs, store, n_jobs, executor, address, retry_failed, done)
+        report, runs = run_stored_sweep(specs, out, jobs, executor, address, retry_failed, done)
     console.print(
         f"{label}: {report.ran} ran ({report.failed} failed), {report.reused} from the store, "
         f"{report.skipped_failed} failed before (--retry-failed reruns them), "
@@ -319,14 +301,7 @@ def _stored_sweep(
         console.print(
             f"{label}: {report.lost} runs lost their worker once (retried alone)", markup=False
         )
-    from slam_uav.io.atomic import atomic_write_text
-
-    manifest = {
-        "kind": specs[0].kind if specs else None,
-        "keys": [r["key"] for r in report.records],
-    }
-    atomic_write_text(out / f"sweep-{manifest['kind']}.json", json.dumps(manifest) + "\n")
-    return [r["result"] for r in report.records if r["status"] == "ok"]
+    return runs
 
 
 @bench_app.command("slam")
@@ -341,55 +316,13 @@ def bench_slam_cmd(
     retry_failed: RetryFailedOption = False,
 ) -> None:
     """SLAM accuracy: odometry, trilateration, fused, fused + loop closures, heavy faults."""
+    from slam_uav.bench.plans import slam_specs
     from slam_uav.bench.report import slam_report
-    from slam_uav.bench.store import RunSpec
-    from slam_uav.eval.slam_bench import VARIANTS
-    from slam_uav.mission import prepare_output_dir
-    from slam_uav.world.world_source import materialize_world_list, parse_world_list, resolve_world
 
-    entries = parse_world_list(worlds)
-    for w in entries:
-        if isinstance(w, str):
-            resolve_world(w).check_tour()  # the SLAM benchmark flies the scripted tour
-        else:
-            raise UserError(
-                "bench slam flies the worlds' scripted tours: generated worlds have none"
-            )
-    seed_list = _int_list(seeds, "--seeds")
-    overrides = tuple(set_ or [])
-    load_config(None, list(overrides))  # validate before spawning anything
-    prepare_output_dir(out)
-    world_list = materialize_world_list(entries, out)
-    specs = [
-        RunSpec("slam", w, v, 0, sd, overrides)
-        for w in world_list
-        for sd in seed_list
-        for v in VARIANTS
-    ]
+    specs = slam_specs(worlds, seeds, tuple(set_ or []), out)
     runs = _stored_sweep(specs, out, jobs, executor, address, retry_failed, "bench slam")
-    table = slam_report(runs, out)
-    out_console.print(table)
+    out_console.print(slam_report(runs, out))
     out_console.print(f"wrote {out}/results.csv, results.parquet, table.md, position_error.png")
-
-
-def _start_list(text: str) -> list[int]:
-    """``"0-9"``, ``"0,3,5"`` or a mix, as a list of start indices."""
-    out: list[int] = []
-    for part in (p.strip() for p in text.split(",")):
-        if not part:
-            continue
-        if "-" in part:
-            lo, _, hi = part.partition("-")
-            try:
-                a, b = int(lo), int(hi)
-            except ValueError:
-                raise UserError(f"--starts: '{part}' is not a range like 0-9") from None
-            if b < a:
-                raise UserError(f"--starts: empty range '{part}'")
-            out.extend(range(a, b + 1))
-        else:
-            out.extend(_int_list(part, "--starts"))
-    return out
 
 
 @bench_app.command("nav")
@@ -408,43 +341,12 @@ def bench_nav_cmd(
     retry_failed: RetryFailedOption = False,
 ) -> None:
     """Navigation: worlds x algorithms x start positions x seeds, as in the paper's Tables 1-2."""
+    from slam_uav.bench.plans import nav_specs
     from slam_uav.bench.report import nav_report
-    from slam_uav.bench.store import RunSpec
-    from slam_uav.mission import PLANNERS, prepare_output_dir
-    from slam_uav.world.world_source import materialize_world_list, parse_world_list, resolve_world
-    from slam_uav.world.world_spec import START_COUNT
 
-    entries = parse_world_list(worlds)
-    specs_by_world = {w: resolve_world(w) for w in entries if isinstance(w, str)}
-    nav_list = [n.strip() for n in navs.split(",") if n.strip()]
-    for n in nav_list:
-        if n not in PLANNERS:
-            raise UserError(f"unknown algorithm '{n}' (known: {', '.join(PLANNERS)})")
-    start_list = _start_list(starts)
-    for spec in specs_by_world.values():
-        for st in start_list:
-            spec.check_start(st)
-    if len(specs_by_world) < len(entries):  # generated worlds have START_COUNT starts
-        for st in start_list:
-            if not 0 <= st < START_COUNT:
-                raise UserError(f"start {st} out of range: generated worlds have starts 0..9")
-    seed_list = _int_list(seeds, "--seeds")
-    overrides = tuple(set_ or [])
-    load_config(None, list(overrides))  # validate before spawning anything
-    if not (entries and nav_list and start_list and seed_list):
-        raise UserError("nothing to run: worlds, algorithms, starts and seeds must be non-empty")
-    prepare_output_dir(out)
-    world_list = materialize_world_list(entries, out)
-    specs = [
-        RunSpec("nav", w, n, st, sd, overrides)
-        for w in world_list
-        for n in nav_list
-        for st in start_list
-        for sd in seed_list
-    ]
+    specs = nav_specs(worlds, navs, starts, seeds, tuple(set_ or []), out)
     runs = _stored_sweep(specs, out, jobs, executor, address, retry_failed, "bench nav")
-    table = nav_report(runs, out)
-    out_console.print(table)
+    out_console.print(nav_report(runs, out))
     out_console.print(f"wrote {out}/results.csv, results.parquet, table.md and per-world figures")
 
 
@@ -453,41 +355,21 @@ def report_cmd(
     folder: Annotated[Path, typer.Argument(help="a bench output folder (with store/)")],
 ) -> None:
     """Rebuild table.md, the CSV/Parquet files and the figures from a sweep's result store."""
-    from slam_uav.bench.report import nav_report, slam_report
-    from slam_uav.bench.store import ResultStore
+    from slam_uav.bench.folder import stored_runs
+    from slam_uav.bench.report import report_of
 
-    store = ResultStore(folder / "store")
-    if not store.records_dir.is_dir():
-        raise UserError(f"{folder} holds no result store (expected {store.records_dir})")
-    records = [r for r in store.records() if r["status"] == "ok"]
-    manifests = sorted(folder.glob("sweep-*.json"))
-    if manifests:  # the last sweep of each kind, not every record the folder ever held
-        keep: set[str] = set()
-        for path in manifests:
-            try:
-                keep.update(json.loads(path.read_text())["keys"])
-            except (OSError, ValueError, KeyError, TypeError):
-                raise UserError(f"{path} is not a readable sweep manifest") from None
-        records = [r for r in records if r["key"] in keep]
-    else:
+    stored = stored_runs(folder)
+    if not stored.from_manifests:
         console.print("report: no sweep manifest, reporting every stored run", markup=False)
-    if store.corrupt:
+    if stored.corrupt:
         console.print(
-            f"report: {len(store.corrupt)} corrupt records ignored (rerun the sweep to redo them)",
+            f"report: {stored.corrupt} corrupt records ignored (rerun the sweep to redo them)",
             markup=False,
         )
-    kinds = {r["spec"]["kind"] for r in records}
-    if not kinds:
+    if not stored.by_kind:
         raise UserError(f"the store in {folder} holds no finished run")
-
-    def order(r: dict) -> tuple:
-        spec = r["spec"]
-        return (spec["world"], spec["algorithm"], spec["start"], spec["seed"])
-
-    for kind in sorted(kinds):
-        runs = [r["result"] for r in sorted(records, key=order) if r["spec"]["kind"] == kind]
-        table = nav_report(runs, folder) if kind == "nav" else slam_report(runs, folder)
-        out_console.print(table)
+    for kind, runs in stored.by_kind.items():
+        out_console.print(report_of(kind, runs, folder))
     out_console.print(f"wrote the report files into {folder}")
 
 
