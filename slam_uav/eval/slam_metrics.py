@@ -49,24 +49,22 @@ def error_series(
     est: Estimator, truth: TrajectoryLog, tag_offset_body_m: np.ndarray
 ) -> dict[str, tuple[list[float], list[float]]]:
     """Position error over time of each estimate kind (for plots): name -> (t, error)."""
-    log, graph = est.log, est.graph
     t_gt, xy_gt = truth.t, truth.xyz[:, :2]
     out: dict[str, tuple[list[float], list[float]]] = {}
-    if est.initialised and graph.num_keyframes:
-        t, e = _errors(graph.times(), graph.poses()[:, :2], t_gt, xy_gt)
+    fused = est.trajectory()
+    if est.initialised and len(fused):
+        t, e = _errors(fused.times_s, fused.poses[:, :2], t_gt, xy_gt)
         out["fused"] = (t.tolist(), e.tolist())
-        t, e = _errors(np.array(log.online_t), np.array(log.online_pose)[:, :2], t_gt, xy_gt)
+        online = est.online_track()
+        t, e = _errors(online.times_s, online.poses[:, :2], t_gt, xy_gt)
         out["online"] = (t.tolist(), e.tolist())
-        odom = se2.compose(est.odom_to_world, np.array(log.odom_pose))
-        t, e = _errors(np.array(log.odom_t)[::10], odom[::10, :2], t_gt, xy_gt)
+        track = est.odometry_track()
+        odom = se2.compose(est.world_from_odometry, track.poses)
+        t, e = _errors(track.times_s[::10], odom[::10, :2], t_gt, xy_gt)
         out["odometry"] = (t.tolist(), e.tolist())
-    if log.trilat_t:
-        t, e = _errors(
-            np.array(log.trilat_t),
-            np.array(log.trilat_xy),
-            t_gt,
-            true_tag_xy(truth, tag_offset_body_m),
-        )
+    fixes = est.tag_fixes()
+    if len(fixes.times_s):
+        t, e = _errors(fixes.times_s, fixes.xy_m, t_gt, true_tag_xy(truth, tag_offset_body_m))
         out["trilateration"] = (t.tolist(), e.tolist())
     return out
 
@@ -95,37 +93,17 @@ def slam_block(
     start_xy: tuple[float, float],
 ) -> tuple[dict[str, Any], float | None]:
     """The ``slam`` block of results.json and the mission's coverage."""
-    log, graph = est.log, est.graph
-    t_gt, xy_gt = truth.t, truth.xyz[:, :2]
-    fused = online = odom = None
-    rpe_m = None
-    if est.initialised and graph.num_keyframes:
-        kf_t, kf_pose = graph.times(), graph.poses()
-        fused = ate_rmse(kf_t, kf_pose[:, :2], t_gt, xy_gt)
-        online = ate_rmse(np.array(log.online_t), np.array(log.online_pose)[:, :2], t_gt, xy_gt)
-        rpe_m = rpe(kf_t, kf_pose[:, :2], t_gt, xy_gt, delta=RPE_DELTA_M)["rmse"]
-        odom_world = se2.compose(est.odom_to_world, np.array(log.odom_pose))
-        odom = ate_rmse(np.array(log.odom_t), odom_world[:, :2], t_gt, xy_gt)
-    trilat = None
-    if log.trilat_t:
-        trilat = ate_rmse(
-            np.array(log.trilat_t),
-            np.array(log.trilat_xy),
-            t_gt,
-            true_tag_xy(truth, tag_offset_body_m),
-        )
+    ates = _ates(est, truth, tag_offset_body_m)
     precision, recall, cov = _map_quality(est, raster, start_xy)
-    upd = np.array(graph.update_ms) if graph.update_ms else np.array([np.nan])
-    scan = np.array(log.scan_ms) if log.scan_ms else np.array([np.nan])
+    stats = est.stats()
+    online_t = est.online_track().times_s
+    upd = np.array(stats.isam_update_ms) if stats.isam_update_ms else np.array([np.nan])
+    scan = np.array(stats.scan_ms) if stats.scan_ms else np.array([np.nan])
     block = {
-        "ate_odometry_m": _round(odom),
-        "ate_trilateration_m": _round(trilat),
-        "ate_fused_m": _round(fused),
-        "ate_online_m": _round(online),
-        "rpe_m": _round(rpe_m),  # over RPE_DELTA_M of travel
+        **ates,
         "loop_closures": {
-            "accepted": log.loop_closures_accepted,
-            "rejected": log.loop_closures_rejected,
+            "accepted": stats.loop_closures_accepted,
+            "rejected": stats.loop_closures_rejected,
         },
         "map_precision": _round(precision),
         "map_recall": _round(recall),
@@ -133,12 +111,41 @@ def slam_block(
         "isam_update_ms_p95": _round(float(np.percentile(upd, 95)), 3),
         "scan_ms_median": _round(float(np.median(scan)), 3),
         "scan_ms_p95": _round(float(np.percentile(scan, 95)), 3),
-        "keyframes": graph.num_keyframes,
-        "ranges": graph.num_ranges,
-        "grid_rebuilds": est.mapper.rebuilds,
-        "ranges_rejected_nlos": est.ranges_nlos,
-        "ranges_rejected_gate": est.ranges_gated,
-        "initialised_at_s": _round(log.online_t[0] if log.online_t else None, 3),
-        "init_yaw_sigma_deg": _round(float(np.degrees(est.init_yaw_sigma_rad)), 4),
+        "keyframes": stats.keyframes,
+        "ranges": stats.ranges,
+        "grid_rebuilds": stats.grid_rebuilds,
+        "ranges_rejected_nlos": est.range_stats().rejected_nlos,
+        "ranges_rejected_gate": est.range_stats().rejected_gate,
+        "initialised_at_s": _round(float(online_t[0]) if len(online_t) else None, 3),
+        "init_yaw_sigma_deg": _round(float(np.degrees(stats.init_yaw_sigma_rad)), 4),
     }
     return block, _round(cov)
+
+
+def _ates(
+    est: Estimator, truth: TrajectoryLog, tag_offset_body_m: np.ndarray
+) -> dict[str, float | None]:
+    """The ATE and RPE entries of the ``slam`` block (None where there is no estimate)."""
+    t_gt, xy_gt = truth.t, truth.xyz[:, :2]
+    fused = online = odom = None
+    rpe_m = None
+    kf = est.trajectory()
+    if est.initialised and len(kf):
+        fused = ate_rmse(kf.times_s, kf.poses[:, :2], t_gt, xy_gt)
+        track = est.online_track()
+        online = ate_rmse(track.times_s, track.poses[:, :2], t_gt, xy_gt)
+        rpe_m = rpe(kf.times_s, kf.poses[:, :2], t_gt, xy_gt, delta=RPE_DELTA_M)["rmse"]
+        odometry = est.odometry_track()
+        odom_world = se2.compose(est.world_from_odometry, odometry.poses)
+        odom = ate_rmse(odometry.times_s, odom_world[:, :2], t_gt, xy_gt)
+    trilat = None
+    fixes = est.tag_fixes()
+    if len(fixes.times_s):
+        trilat = ate_rmse(fixes.times_s, fixes.xy_m, t_gt, true_tag_xy(truth, tag_offset_body_m))
+    return {
+        "ate_odometry_m": _round(odom),
+        "ate_trilateration_m": _round(trilat),
+        "ate_fused_m": _round(fused),
+        "ate_online_m": _round(online),
+        "rpe_m": _round(rpe_m),  # over RPE_DELTA_M of travel
+    }

@@ -45,6 +45,22 @@ class MapBuilder:
             return 0.0
         return float(np.hypot(*(used[:, :2] - poses[:, :2]).T).max())
 
+    def rebuild_if_shifted(
+        self, indices: np.ndarray, poses: np.ndarray, scans, threshold_m: float
+    ) -> None:
+        """:meth:`rebuild` when a keyframe moved more than ``threshold_m`` (m) from where its
+        scan was integrated (:meth:`max_shift_m`)."""
+        if self.max_shift_m(indices, poses) > threshold_m:
+            self.rebuild(indices, poses, scans)
+
+    def remap(self, indices: list[int], poses: list[np.ndarray], scans) -> None:
+        """Clear the grid and integrate the scans of ``indices`` (every one in ``scans``) at
+        ``poses``, in a new map frame (not counted as a rebuild)."""
+        self.grid.clear()
+        for i, pose in zip(indices, poses, strict=True):
+            self.integrate(pose, scans.get(i).points_xy)
+            self.note_keyframe(i, pose)
+
     def rebuild(self, indices: np.ndarray, poses: np.ndarray, scans) -> None:
         """Clear the grid and integrate every keyframe scan at its (optimised) pose.
 

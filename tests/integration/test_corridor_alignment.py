@@ -25,7 +25,8 @@ def test_corridor_start_aligns_heading_and_position():
     # the odometry frame starts at the first scan's pose; the truth's start heading is the
     # spec's, so the alignment's yaw must match it
     start_yaw = math.radians(load_world_spec("map2").starts[0].yaw_deg)
-    yaw_error = math.degrees(abs(math.remainder(est.odom_to_world[2] - start_yaw, 2 * math.pi)))
+    turn = est.world_from_odometry[2] - start_yaw
+    yaw_error = math.degrees(abs(math.remainder(turn, 2 * math.pi)))
     assert yaw_error < 2.0, f"initial heading {yaw_error:.1f} deg off"
     assert outcome.results["ate_rmse_m"] < 0.15
     truth_end = outcome.trajectory_gt.xyz[-1, :2]

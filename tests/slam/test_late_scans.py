@@ -11,6 +11,7 @@ from slam_uav import mission as mission_mod
 from slam_uav.config import load_config
 from slam_uav.mission import Mission
 from slam_uav.slam.estimator import Estimator
+from slam_uav.slam.front_end import FrontEnd
 from slam_uav.world.world_spec import load_world_spec
 
 LATE_STEPS = 6  # 25 ms at 240 Hz
@@ -22,7 +23,13 @@ def recorded():
     flight does not depend on the estimate), scans on time."""
     cfg = load_config(None, ["seed=1", "mission.max_time_s=30", "lidar.latency_s=0"])
     steps = []
+    made = []
     original = mission_mod.feed_estimator
+
+    class Recording(Estimator):
+        def __init__(self, *args, **kwargs):
+            made.append(args)
+            super().__init__(*args, **kwargs)
 
     def spy(est, out):
         steps.append((out.imu, out.altitude, out.scan, out.uwb))
@@ -30,13 +37,13 @@ def recorded():
 
     mp = pytest.MonkeyPatch()
     mp.setattr(mission_mod, "feed_estimator", spy)
+    mp.setattr(mission_mod, "Estimator", Recording)
     try:
-        outcome = Mission(load_world_spec("small"), "tour", 0, cfg).run()
+        Mission(load_world_spec("small"), "tour", 0, cfg).run()
     finally:
         mp.undo()
-    est = outcome.estimator
-    anchors = est.anchors
-    return cfg, steps, (anchors, est._lidar_off, est._sonar_off, est._tag_off)
+    _, anchors, lidar, sonar, tag = made[-1][:5]  # the mounts the mission gave the estimator
+    return cfg, steps, (anchors, lidar, sonar, tag)
 
 
 def _replay(cfg, steps, mounts, late: int) -> Estimator:
@@ -65,13 +72,14 @@ def test_late_scans_give_the_on_time_estimate(recorded):
     on_time = _replay(cfg, steps, mounts, late=0)
     late = _replay(cfg, steps, mounts, late=LATE_STEPS)
     assert on_time.initialised and late.initialised
-    np.testing.assert_array_equal(np.array(late.log.odom_pose), np.array(on_time.log.odom_pose))
+    np.testing.assert_array_equal(late.odometry_track().poses, on_time.odometry_track().poses)
     np.testing.assert_array_equal(late.current_pose(), on_time.current_pose())
     fl, fo = late.flight_estimate(), on_time.flight_estimate()
     for field in ("xy_m", "yaw_rad", "velocity_mps"):
         np.testing.assert_array_equal(np.asarray(getattr(fl, field)), getattr(fo, field))
-    assert late.graph.num_keyframes == on_time.graph.num_keyframes
-    assert late.innovations_m == on_time.innovations_m  # every range met the same state
+    assert late.stats().keyframes == on_time.stats().keyframes
+    # every range met the same state
+    assert late.range_stats().innovations_m == on_time.range_stats().innovations_m
 
 
 def test_without_the_replay_late_scans_would_differ(recorded, monkeypatch):
@@ -79,6 +87,6 @@ def test_without_the_replay_late_scans_would_differ(recorded, monkeypatch):
     fusing it into the filter's present state gives another estimate."""
     cfg, steps, mounts = recorded
     on_time = _replay(cfg, steps, mounts, late=0)
-    monkeypatch.setattr(Estimator, "_snapshot_at", lambda self, t: None)
+    monkeypatch.setattr(FrontEnd, "_snapshot_at", lambda self, t: None)
     naive = _replay(cfg, steps, mounts, late=LATE_STEPS)
     assert not np.array_equal(naive.current_pose(), on_time.current_pose())

@@ -1,0 +1,263 @@
+"""The estimator's front end: IMU, sonar and LIDAR in; odometry poses and keyframes out.
+
+* IMU -> :class:`AttitudeFilter` (roll/pitch level the scans and place the sensors' heights).
+* Sonar -> height of the body centre above the floor: ``range * R22 - (R @ sonar_offset)_z``.
+* LIDAR -> levelled, floor/ceiling-filtered points -> KISS-ICP odometry (every scan) ->
+  keyframes (distance/angle/interval).
+* IMU + odometry -> :class:`PlanarMotionFilter`: the horizontal position and velocity the
+  flight controller needs, and the motion prediction KISS-ICP starts from.
+* Scans may arrive late (stamped with the time they were taken, after IMU samples of later
+  times: the scanner's latency). Each IMU sample leaves a snapshot (levelling rotation, yaw,
+  height, the motion filter's state); a scan is levelled with the snapshot of its own time,
+  the motion filter goes back to that snapshot, takes the odometry position and replays the
+  IMU samples since. With no latency this is exactly the on-time processing.
+
+Frames: the odometry frame is KISS-ICP's (metres, radians, REP-103); body poses are
+``(x, y, yaw)`` of the body centre; times are sim seconds.
+"""
+
+from __future__ import annotations
+
+import bisect
+import itertools
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from slam_uav.config import Config
+from slam_uav.slam import se2
+from slam_uav.slam.attitude import AttitudeFilter
+from slam_uav.slam.motion_filter import PlanarMotionFilter, rotate_xy
+from slam_uav.slam.odometry import KeyframeSelector, ScanOdometry
+from slam_uav.slam.scan_filter import level_scan
+from slam_uav.types import Altitude, ImuSample, LidarScan
+
+
+@dataclass(frozen=True)
+class FlightEstimate:
+    """What the flight controller needs now, map frame."""
+
+    xy_m: np.ndarray  # body position (x, y), m
+    yaw_rad: float  # heading, gyro-propagated since the last scan
+    velocity_mps: np.ndarray  # horizontal velocity (vx, vy), m/s
+
+
+@dataclass(frozen=True)
+class KeyframeRecord:
+    """One keyframe as the front end made it."""
+
+    index: int
+    t: float  # sim time the keyframe's scan was taken, s
+    odom_pose: np.ndarray  # (3,) body pose (x m, y m, yaw rad), odometry frame
+    height_m: float  # sonar height of the body centre, m (nan unknown)
+
+
+@dataclass(frozen=True)
+class ScanStep:
+    """What one scan gave the front end."""
+
+    t: float  # sim time the scan was taken, s
+    odom_pose: np.ndarray  # (3,) body pose, odometry frame
+    points_body: np.ndarray  # (N, 2) levelled, filtered returns in the body frame, m
+    keyframe: KeyframeRecord | None  # the keyframe this scan made, if it made one
+    relative: np.ndarray | None  # (3,) keyframe's motion from the previous keyframe (body)
+
+
+@dataclass(slots=True)
+class _ImuSnapshot:
+    """The front end's state as of an IMU sample (until the next one), for late scans."""
+
+    t: float
+    rotation_level: np.ndarray  # level frame from body, from the attitude filter
+    yaw: float  # attitude filter yaw, rad
+    height_m: float  # body centre above the floor (updated by a sonar reading of that time)
+    level_xy: np.ndarray  # levelled specific force, x-y, m/s^2 (what the motion filter took)
+    dt: float  # s since the previous sample
+    motion: tuple  # PlanarMotionFilter.state() after this sample's prediction
+
+
+class PoseTrack:
+    """Timed body poses ``(x m, y m, yaw rad)`` in time order (the frame is the owner's)."""
+
+    def __init__(self) -> None:
+        self.times_s: list[float] = []
+        self.poses: list[np.ndarray] = []  # (3,) each
+
+    def append(self, t: float, pose: np.ndarray) -> None:
+        self.times_s.append(t)
+        self.poses.append(pose)
+
+    def __len__(self) -> int:
+        return len(self.times_s)
+
+    def at(self, t: float) -> np.ndarray:
+        """Body pose at time ``t`` s, interpolated between the samples."""
+        ts = self.times_s
+        i = bisect.bisect_left(ts, t)  # a list: np.searchsorted would copy it every call
+        if i <= 0:
+            return self.poses[0]
+        if i >= len(ts):
+            return self.poses[-1]
+        a, b = self.poses[i - 1], self.poses[i]
+        w = (t - ts[i - 1]) / max(ts[i] - ts[i - 1], 1e-9)
+        d = se2.between(a, b)
+        return se2.compose(a, w * d)
+
+
+class FrontEnd:
+    """Levelling, height, the motion filter with the late-scan replay, scan odometry and
+    keyframe selection. Offsets are the sensors' mounts in the body frame, m."""
+
+    def __init__(
+        self,
+        cfg: Config,
+        lidar_offset_body_m: np.ndarray,
+        sonar_offset_body_m: np.ndarray,
+        tag_offset_body_m: np.ndarray,
+    ) -> None:
+        self._odometry_cfg = cfg.slam.odometry
+        self._lidar_off = np.asarray(lidar_offset_body_m, dtype=float)
+        self._sonar_off = np.asarray(sonar_offset_body_m, dtype=float)
+        self._tag_off = np.asarray(tag_offset_body_m, dtype=float)
+        self._mount = np.array([self._lidar_off[0], self._lidar_off[1], 0.0])  # body->sensor
+        self._attitude = AttitudeFilter(gravity_mps2=cfg.physics.gravity_mps2)
+        self._odometry = ScanOdometry(cfg.slam.odometry)
+        self._selector = KeyframeSelector(cfg.slam.keyframes)
+        self._motion = PlanarMotionFilter()
+        self.height_m = math.nan  # body centre above the floor, from the sonar
+        self.track = PoseTrack()  # every scan's body pose, odometry frame
+        self.keyframes: dict[int, KeyframeRecord] = {}
+        self.path_m = 0.0  # odometry path length flown, m
+        self.last_odom: np.ndarray | None = None  # newest scan's body pose, odometry frame
+        self._last_imu_t: float | None = None
+        self._att_yaw_at_scan = 0.0
+        self._motion_xy_at_scan = np.zeros(2)
+        self._snapshots: deque[_ImuSnapshot] = deque()  # IMU samples since the last scan's
+
+    # ------------------------------------------------------------------ IMU and sonar
+
+    def on_imu(self, imu: ImuSample) -> None:
+        self._attitude.update(imu)
+        dt = 0.0 if self._last_imu_t is None else imu.t - self._last_imu_t
+        self._last_imu_t = imu.t
+        rot = self._attitude.rotation_level()
+        yaw = self._attitude.yaw()
+        level_xy = (rot @ np.asarray(imu.specific_force_mps2))[:2]
+        if self.last_odom is not None:
+            self._motion.predict(self._accel_odom(yaw, level_xy), dt)
+        self._snapshots.append(
+            _ImuSnapshot(imu.t, rot, yaw, self.height_m, level_xy, dt, self._motion.state())
+        )
+
+    def _accel_odom(self, yaw: float, level_xy: np.ndarray) -> np.ndarray:
+        """A levelled specific force (x-y) turned into the odometry frame, with the heading
+        the last scan's odometry gave plus the gyro's turn since that scan was taken."""
+        assert self.last_odom is not None
+        return rotate_xy(self.last_odom[2] + (yaw - self._att_yaw_at_scan), level_xy)
+
+    def on_altitude(self, msg: Altitude) -> None:
+        if not math.isfinite(msg.range_m):
+            return
+        rot = self._attitude.rotation_level()
+        if rot[2, 2] < 0.5:
+            return
+        self.height_m = msg.range_m * rot[2, 2] - float(rot[2] @ self._sonar_off)
+        if self._snapshots and self._snapshots[-1].t <= msg.t:
+            self._snapshots[-1].height_m = self.height_m
+
+    def tag_height_m(self) -> float:
+        """Height of the UWB tag above the floor now, m (nan before a sonar reading)."""
+        return self.height_m + float(self._attitude.rotation_level()[2] @ self._tag_off)
+
+    def _snapshot_at(self, t: float) -> _ImuSnapshot | None:
+        """The newest IMU snapshot at or before ``t`` (None: no IMU sample yet, or none that
+        old any more); older snapshots are dropped (scans arrive in time order)."""
+        snaps = self._snapshots
+        while len(snaps) > 1 and snaps[1].t <= t:
+            snaps.popleft()
+        if snaps and snaps[0].t <= t:
+            return snaps[0]
+        return None
+
+    # ------------------------------------------------------------------ scans
+
+    def on_scan(self, scan: LidarScan) -> ScanStep:
+        """Level and register one scan (with the state of its own time), correct the motion
+        filter, and select a keyframe."""
+        snap = self._snapshot_at(scan.t)
+        if snap is None:  # no IMU: the state now is all there is
+            rot, height, yaw = (
+                self._attitude.rotation_level(),
+                self.height_m,
+                self._attitude.yaw(),
+            )
+            motion_xy = self._motion.position_m
+        else:
+            rot, height, yaw = snap.rotation_level, snap.height_m, snap.yaw
+            motion_xy = snap.motion[0][:, 0].copy()
+        lidar_h = height + float(rot[2] @ self._lidar_off) if math.isfinite(height) else None
+        pts = level_scan(scan, rot, lidar_h, self._odometry_cfg)
+        sensor_pose = self._odometry.register(pts, self._predicted_sensor_delta(motion_xy, yaw))
+        body = se2.compose(sensor_pose, se2.inverse(self._mount))
+        self.track.append(scan.t, body)
+        if self.last_odom is not None:
+            self.path_m += float(np.hypot(*(body[:2] - self.last_odom[:2])))
+        self.last_odom = body
+        self._att_yaw_at_scan = yaw
+        self._correct_motion(snap, body[:2])
+        points_body = se2.transform_points(self._mount, pts[:, :2]) if len(pts) else pts[:, :2]
+        kf = self._selector.update(scan.t, body)
+        if kf is None:
+            return ScanStep(scan.t, body, points_body, None, None)
+        record = KeyframeRecord(kf.index, scan.t, body, height)
+        self.keyframes[kf.index] = record
+        return ScanStep(scan.t, body, points_body, record, kf.relative)
+
+    def _correct_motion(self, snap: _ImuSnapshot | None, odom_xy: np.ndarray) -> None:
+        """Correct the motion filter with the odometry position of a scan taken at ``snap``'s
+        time: back to that state, update, replay the IMU samples since (refreshing their
+        snapshots, which a later scan may go back to)."""
+        if snap is not None:
+            self._motion.restore(snap.motion)
+        self._motion.update(odom_xy)
+        self._motion_xy_at_scan = self._motion.position_m
+        if snap is None:
+            return
+        snap.motion = self._motion.state()
+        for later in itertools.islice(self._snapshots, 1, None):
+            self._motion.predict(self._accel_odom(later.yaw, later.level_xy), later.dt)
+            later.motion = self._motion.state()
+
+    def _predicted_sensor_delta(self, motion_xy: np.ndarray, yaw: float) -> np.ndarray | None:
+        """The level sensor frame's motion since the last scan as the IMU-driven motion filter
+        (its position ``motion_xy`` and the gyro's ``yaw`` at the new scan's time) predicts it
+        (previous sensor frame), or None before there is one."""
+        if self.last_odom is None or not self._motion.initialised:
+            return None
+        moved = motion_xy - self._motion_xy_at_scan
+        predicted_body = np.array(
+            [
+                self.last_odom[0] + moved[0],
+                self.last_odom[1] + moved[1],
+                self.last_odom[2] + (yaw - self._att_yaw_at_scan),
+            ]
+        )
+        before = se2.compose(self.last_odom, self._mount)
+        after = se2.compose(predicted_body, self._mount)
+        return se2.between(before, after)
+
+    # ------------------------------------------------------------------ outputs
+
+    def flight_estimate(self, pose_map: np.ndarray) -> FlightEstimate:
+        """The motion filter's state carried into the map frame, given the body pose now in
+        the map frame ``pose_map`` (the newest scan's, plus nothing since)."""
+        pose = pose_map
+        if self.last_odom is None or not self._motion.initialised:
+            return FlightEstimate(pose[:2].copy(), float(pose[2]), np.zeros(2))
+        map_from_odom = se2.compose(pose, se2.inverse(self.last_odom))
+        xy = se2.transform_points(map_from_odom, self._motion.position_m[None, :])[0]
+        velocity = rotate_xy(float(map_from_odom[2]), self._motion.velocity_mps)
+        yaw = float(pose[2]) + (self._attitude.yaw() - self._att_yaw_at_scan)
+        return FlightEstimate(xy, yaw, velocity)
