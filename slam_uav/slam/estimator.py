@@ -49,11 +49,19 @@ from slam_uav.slam.alignment import (
     prior_sigmas,
 )
 from slam_uav.slam.factor_graph import PoseGraph
-from slam_uav.slam.front_end import FlightEstimate, FrontEnd, PoseTrack, ScanStep
+from slam_uav.slam.front_end import FrontEnd, PoseTrack, ScanStep
 from slam_uav.slam.initializer import InitialAlignment
 from slam_uav.slam.loop_closer import LoopCloser
 from slam_uav.slam.loop_closure import ScanStore
 from slam_uav.slam.mapping import MapBuilder
+from slam_uav.slam.outputs import (
+    EstimatorStats,
+    FlightEstimate,
+    KeyframeTrajectory,
+    PoseSeries,
+    RangeStats,
+    TagFixes,
+)
 from slam_uav.slam.pose_uncertainty import PoseUncertainty
 from slam_uav.slam.range_association import RangeAssociation, RangeFactor
 from slam_uav.slam.uwb_fixes import TrilaterationFixes
@@ -68,59 +76,6 @@ __all__ = [
     "RangeStats",
     "TagFixes",
 ]
-
-
-@dataclass(frozen=True)
-class KeyframeTrajectory:
-    """Every keyframe in the map frame: the graph's estimates once aligned, the odometry
-    poses before (:attr:`Estimator.map_frame` says which)."""
-
-    indices: np.ndarray  # (K,) int keyframe indices
-    times_s: np.ndarray  # (K,) sim time the keyframe's scan was taken, s
-    poses: np.ndarray  # (K, 3) body pose (x m, y m, yaw rad)
-    heights_m: np.ndarray  # (K,) sonar height of the body centre, m (0 where unknown)
-
-    def __len__(self) -> int:
-        return len(self.indices)
-
-
-@dataclass(frozen=True)
-class RangeStats:
-    """How the UWB ranges fared so far."""
-
-    innovations_m: tuple[float, ...]  # accepted ranges' innovations, oldest first, m
-    rejected_nlos: int  # ranges dropped as not in line of sight
-    rejected_gate: int  # ranges dropped by the innovation gate
-
-
-@dataclass(frozen=True)
-class PoseSeries:
-    """Timed body poses, in time order (the frame is the method's)."""
-
-    times_s: np.ndarray  # (N,) sim time, s
-    poses: np.ndarray  # (N, 3) body pose (x m, y m, yaw rad)
-
-
-@dataclass(frozen=True)
-class TagFixes:
-    """Single-epoch trilaterated tag positions (the paper's baseline), world frame."""
-
-    times_s: np.ndarray  # (N,) sim time of the epoch, s
-    xy_m: np.ndarray  # (N, 2) tag position, m
-
-
-@dataclass(frozen=True)
-class EstimatorStats:
-    """What the estimator did, in counts and timings (for evaluation; no ground truth)."""
-
-    keyframes: int  # keyframes in the graph (0 before the alignment)
-    ranges: int  # range factors in the graph
-    loop_closures_accepted: int
-    loop_closures_rejected: int
-    grid_rebuilds: int  # rebuilds of the grid after corrections
-    init_yaw_sigma_rad: float  # heading sigma of the world alignment (nan: none)
-    isam_update_ms: tuple[float, ...]  # wall time of each iSAM2 update, ms
-    scan_ms: tuple[float, ...]  # wall time of each scan's processing, ms
 
 
 @dataclass(frozen=True)

@@ -29,19 +29,11 @@ import numpy as np
 from slam_uav.config import Config
 from slam_uav.slam import se2
 from slam_uav.slam.attitude import AttitudeFilter
-from slam_uav.slam.motion_filter import PlanarMotionFilter, rotate_xy
+from slam_uav.slam.motion_filter import MotionState, PlanarMotionFilter, rotate_xy
 from slam_uav.slam.odometry import KeyframeSelector, ScanOdometry
+from slam_uav.slam.outputs import FlightEstimate
 from slam_uav.slam.scan_filter import level_scan
 from slam_uav.types import Altitude, ImuSample, LidarScan
-
-
-@dataclass(frozen=True)
-class FlightEstimate:
-    """What the flight controller needs now, map frame."""
-
-    xy_m: np.ndarray  # body position (x, y), m
-    yaw_rad: float  # heading, gyro-propagated since the last scan
-    velocity_mps: np.ndarray  # horizontal velocity (vx, vy), m/s
 
 
 @dataclass(frozen=True)
@@ -75,7 +67,7 @@ class _ImuSnapshot:
     height_m: float  # body centre above the floor (updated by a sonar reading of that time)
     level_xy: np.ndarray  # levelled specific force, x-y, m/s^2 (what the motion filter took)
     dt: float  # s since the previous sample
-    motion: tuple  # PlanarMotionFilter.state() after this sample's prediction
+    motion: MotionState  # the motion filter's state after this sample's prediction
 
 
 class PoseTrack:
@@ -196,7 +188,7 @@ class FrontEnd:
             motion_xy = self._motion.position_m
         else:
             rot, height, yaw = snap.rotation_level, snap.height_m, snap.yaw
-            motion_xy = snap.motion[0][:, 0].copy()
+            motion_xy = snap.motion.position_m
         lidar_h = height + float(rot[2] @ self._lidar_off) if math.isfinite(height) else None
         pts = level_scan(scan, rot, lidar_h, self._odometry_cfg)
         sensor_pose = self._odometry.register(pts, self._predicted_sensor_delta(motion_xy, yaw))

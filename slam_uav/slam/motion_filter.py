@@ -15,8 +15,23 @@ frame. No bias state: the scan corrections arrive every 25 ms, so an acceleromet
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
+
+
+@dataclass(frozen=True, slots=True)
+class MotionState:
+    """A copy of :class:`PlanarMotionFilter`'s state (odometry frame)."""
+
+    x: np.ndarray  # (2, 2) rows: axis x, y; columns: position m, velocity m/s
+    p: np.ndarray  # (2, 2) covariance shared by both axes
+    initialised: bool
+
+    @property
+    def position_m(self) -> np.ndarray:
+        """Filtered position (x, y), m (a copy)."""
+        return self.x[:, 0].copy()
 
 
 class PlanarMotionFilter:
@@ -43,16 +58,15 @@ class PlanarMotionFilter:
         """Filtered velocity (vx, vy), odometry frame, m/s."""
         return self._x[:, 1].copy()
 
-    def state(self) -> tuple[np.ndarray, np.ndarray, bool]:
+    def state(self) -> MotionState:
         """A copy of the filter's state, for :meth:`restore`."""
-        return self._x.copy(), self._p.copy(), self.initialised
+        return MotionState(self._x.copy(), self._p.copy(), self.initialised)
 
-    def restore(self, state: tuple[np.ndarray, np.ndarray, bool]) -> None:
+    def restore(self, state: MotionState) -> None:
         """Go back to a state from :meth:`state` (to apply a measurement that arrived late)."""
-        x, p, initialised = state
-        self._x = x.copy()
-        self._p = p.copy()
-        self.initialised = initialised
+        self._x = state.x.copy()
+        self._p = state.p.copy()
+        self.initialised = state.initialised
 
     def predict(self, accel_xy_mps2: np.ndarray, dt: float) -> None:
         """Propagate by ``dt`` s under horizontal acceleration ``accel_xy_mps2`` (odom frame)."""
