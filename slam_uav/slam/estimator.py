@@ -235,6 +235,7 @@ class Estimator:
         with whatever ranges there are, accepted if its heading sigma is at most
         ``max_yaw_sigma_rad``), and seed the graph with it."""
         self._alignment.add(self._ranges.take_pending())
+        # the scans only: the grid is still in the odometry frame, not the candidate's world
         fit = self._alignment.try_solve(
             self._front.path_m,
             lambda r, body, sigmas: self._ranges.seen_blocked(r, body, sigmas, None),

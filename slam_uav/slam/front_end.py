@@ -180,12 +180,8 @@ class FrontEnd:
         filter, and select a keyframe."""
         snap = self._snapshot_at(scan.t)
         if snap is None:  # no IMU: the state now is all there is
-            rot, height, yaw = (
-                self._attitude.rotation_level(),
-                self.height_m,
-                self._attitude.yaw(),
-            )
-            motion_xy = self._motion.position_m
+            rot, yaw = self._attitude.rotation_level(), self._attitude.yaw()
+            height, motion_xy = self.height_m, self._motion.position_m
         else:
             rot, height, yaw = snap.rotation_level, snap.height_m, snap.yaw
             motion_xy = snap.motion.position_m

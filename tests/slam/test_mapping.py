@@ -39,3 +39,18 @@ def test_rebuild_equals_integrating_at_the_corrected_poses():
     assert np.array_equal(a, b)
     assert wrong.max_shift_m(np.arange(3), poses) == 0.0
     assert wrong.rebuilds == 1
+
+
+def test_rebuild_only_past_the_threshold_and_remap_is_no_rebuild():
+    poses = np.array([[1.0, 1.0, 0.0], [3.0, 2.0, 0.5]])
+    store = ScanStore(voxel_m=0.02)
+    for i, p in enumerate(poses):
+        store.add(i, room_scan(p))
+    builder = MapBuilder(GridConfig())
+    builder.remap([0, 1], list(poses + [0.1, 0.0, 0.0]), store)  # a new frame, 0.1 m off
+    assert builder.rebuilds == 0
+    builder.rebuild_if_shifted(np.arange(2), poses, store, threshold_m=0.2)
+    assert builder.rebuilds == 0  # 0.1 m is within the threshold
+    builder.rebuild_if_shifted(np.arange(2), poses, store, threshold_m=0.05)
+    assert builder.rebuilds == 1
+    assert builder.max_shift_m(np.arange(2), poses) == 0.0
