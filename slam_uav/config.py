@@ -265,6 +265,96 @@ class FactorGraphConfig(Section):
     prior_sigma_yaw_rad: float = Field(0.3, gt=0.0, le=10.0)
 
 
+class RangeOnlyGraphConfig(FactorGraphConfig):
+    """The replay's back end: the live graph defaults with per-beacon bias states on and the
+    convex Huber kernel. Uncalibrated radios are estimated there (bias and scale states start
+    at zero), and while they are wrong every range looks like an outlier: a redescending kernel
+    (Cauchy, the live default, where the LIDAR already removes the NLOS ranges) would lock them
+    out before the calibration converges."""
+
+    estimate_range_bias: bool = Field(True, description="one constant bias state per beacon")
+    robust_kernel: str = Field("huber", pattern="^(huber|cauchy|tukey|none)$")
+
+
+class ReplayConfig(Section):
+    """Front-end choices of the range-only replay (slam_uav/replay.py); none is tuned to a
+    particular dataset.
+
+    * ``keyframe_distance_m`` 0.5: the back-end's cost grows with keyframes, the information
+      does not (odometry between keyframes is integrated exactly); half a metre keeps the lever
+      arms of the associated ranges well below the distance between keyframes' ranges.
+    * ``keyframe_angle_deg`` 10 and ``keyframe_max_interval_s`` 1: the live pipeline's
+      :class:`KeyframeConfig` defaults (turns in place and stops still get keyframes, so no
+      range is associated across a long gap).
+    * ``estimate_range_scale`` True with prior sigma 0.1: ranging radios have a scale error
+      (clock rate / propagation speed calibration) as well as an offset, so the range model is
+      ``(1 + s) d + b`` per beacon. A 10 % prior admits any plausible radio calibration.
+    * ``init_window_m`` 25: the start heading is chosen over the first 25 m of travel; a 15
+      degree heading error then moves the window's end by ~6.5 m, far above range noise,
+      while odometry drift over 25 m stays small.
+    * ``init_stationary_m`` 0.3: ranges taken before the odometry has moved this far are used
+      to trilaterate the start without any heading (their lever arms are below 0.3 m).
+    * ``heading_hypotheses`` 12 (30 degree spacing) and ``heading_refine`` 3: every heading
+      is scored by a robust trilateration along the window; the best three are solved as a
+      pose graph over the window and the lowest graph cost wins.
+    * ``heading_score_loss_m`` 1: the soft-L1 scale of that scoring, which sees uncalibrated
+      ranges; 1 m lets a few metres of calibration error count smoothly instead of flatly.
+      It only ranks hypotheses: the pose-graph solve of the best three decides.
+    * ``relinearize_window`` 100 keyframes: older keyframes keep their linearisation point in
+      iSAM2 (still optimised), which bounds the update time (see
+      :class:`~slam_uav.slam.factor_graph.PoseGraph`); the final batch smoothing relinearises
+      everything. 100 keyframes (~50 m) is far beyond where a new range moves a pose.
+    * ``calibrate_range_sigma`` True: a dataset's radio noise is not known beforehand; the
+      main graph uses ``max(graph.range_sigma_m, 1.4826 * MAD)`` of the window solution's
+      range residuals (a robust standard deviation), so a noisy radio is not over-trusted
+      against the odometry and a clean one keeps the configured sigma.
+    * ``graph``: the factor graph's settings, :class:`RangeOnlyGraphConfig` (its docstring
+      says why its defaults differ from the live ``slam.graph``).
+    """
+
+    keyframe_distance_m: float = Field(
+        0.5, gt=0.0, le=10.0, description="new keyframe after this odometry motion, m"
+    )
+    keyframe_angle_deg: float = Field(10.0, gt=0.0, le=180.0, description="or this turn, deg")
+    keyframe_max_interval_s: float = Field(1.0, gt=0.0, le=60.0, description="or this time, s")
+    estimate_range_scale: bool = Field(True, description="one range scale state per beacon")
+    range_scale_prior_sigma: float = Field(
+        0.1, gt=0.0, le=10.0, description="prior sigma of the scale error s (unitless)"
+    )
+    init_window_m: float = Field(
+        25.0, gt=0.0, le=100000.0, description="travel over which the start heading is chosen, m"
+    )
+    init_stationary_m: float = Field(
+        0.3, ge=0.0, le=1000.0, description="ranges before this much travel fix the start xy, m"
+    )
+    heading_hypotheses: int = Field(12, ge=1, le=3600, description="evenly spaced start headings")
+    heading_refine: int = Field(
+        3, ge=1, le=3600, description="best-scored headings solved as a window pose graph"
+    )
+    heading_score_loss_m: float = Field(
+        1.0, gt=0.0, le=1000.0, description="soft-L1 scale of the heading scoring, m"
+    )
+    calibrate_range_sigma: bool = Field(
+        True, description="main graph's range sigma from the window's residuals (never lower)"
+    )
+    relinearize_window: int | None = Field(
+        100, ge=1, le=1000000, description="keyframes relinearised by iSAM2 (None: all)"
+    )
+    graph: RangeOnlyGraphConfig = Field(default_factory=RangeOnlyGraphConfig)
+
+    def keyframe_config(self) -> KeyframeConfig:
+        """The shared keyframe selector's thresholds (:class:`KeyframeConfig`)."""
+        return KeyframeConfig(
+            distance_m=self.keyframe_distance_m,
+            angle_deg=self.keyframe_angle_deg,
+            max_interval_s=self.keyframe_max_interval_s,
+        )
+
+    def options(self) -> dict[str, Any]:
+        """The front-end choices as a mapping (the graph's settings left out)."""
+        return self.model_dump(exclude={"graph"})
+
+
 class LoopClosureConfig(Section):
     enabled: bool = True
     search_radius_m: float = Field(2.0, gt=0.0, le=50.0)
@@ -495,6 +585,7 @@ class Config(Section):
     grid: GridConfig = Field(default_factory=GridConfig)
     slam: SlamConfig = Field(default_factory=SlamConfig)
     nav: NavConfig = Field(default_factory=NavConfig)
+    replay: ReplayConfig = Field(default_factory=ReplayConfig)
 
 
 def _read_file(path: Path) -> dict[str, Any]:

@@ -11,7 +11,8 @@ Nothing of the ground truth (``GT``) or the dataset's dead-reckoned path (``DRp`
 at the true start pose) reaches the estimator: the start pose comes from the ranges and the
 odometry alone (:func:`initial_pose`). Both are used for evaluation only.
 
-Defaults (:class:`ReplayOptions`) are dataset-independent choices; each says why.
+Options are the config's ``replay`` section (:class:`~slam_uav.config.ReplayConfig`:
+dataset-independent choices, each with its reason; ``replay.graph`` the factor graph's).
 """
 
 from __future__ import annotations
@@ -19,13 +20,13 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from slam_uav.config import FactorGraphConfig
+from slam_uav.config import FactorGraphConfig, RangeOnlyGraphConfig, ReplayConfig
 from slam_uav.errors import UserError
 from slam_uav.eval.trajectory_metrics import ate_rmse, position_errors, rpe
 from slam_uav.io.atomic import atomic_write_text
@@ -35,66 +36,24 @@ from slam_uav.slam import se2
 from slam_uav.slam.factor_graph import PoseGraph
 from slam_uav.slam.trilateration import trilaterate
 
-__all__ = ["ReplayOptions", "initial_pose", "integrate_odometry", "run_plaza_replay"]
+__all__ = [
+    "ReplayOptions",
+    "default_config",
+    "initial_pose",
+    "integrate_odometry",
+    "run_plaza_replay",
+]
 
 Progress = Callable[[int, int], None]
 
 
-@dataclass(frozen=True)
-class ReplayOptions:
-    """Front-end choices of the replay; none is tuned to a particular dataset.
-
-    * ``keyframe_distance_m`` 0.5: the back-end's cost grows with keyframes, the information
-      does not (odometry between keyframes is integrated exactly); half a metre keeps the lever
-      arms of the associated ranges well below the distance between keyframes' ranges.
-    * ``keyframe_angle_deg`` 10 and ``keyframe_max_interval_s`` 1: the live pipeline's
-      :class:`~slam_uav.config.KeyframeConfig` defaults (turns in place and stops still get
-      keyframes, so no range is associated across a long gap).
-    * ``estimate_range_scale`` True with prior sigma 0.1: ranging radios have a scale error
-      (clock rate / propagation speed calibration) as well as an offset, so the range model is
-      ``(1 + s) d + b`` per beacon. A 10 % prior admits any plausible radio calibration.
-    * ``init_window_m`` 25: the start heading is chosen over the first 25 m of travel; a 15
-      degree heading error then moves the window's end by ~6.5 m, far above range noise,
-      while odometry drift over 25 m stays small.
-    * ``init_stationary_m`` 0.3: ranges taken before the odometry has moved this far are used
-      to trilaterate the start without any heading (their lever arms are below 0.3 m).
-    * ``heading_hypotheses`` 12 (30 degree spacing) and ``heading_refine`` 3: every heading
-      is scored by a robust trilateration along the window; the best three are solved as a
-      pose graph over the window and the lowest graph cost wins.
-    * ``heading_score_loss_m`` 1: the soft-L1 scale of that scoring, which sees uncalibrated
-      ranges; 1 m lets a few metres of calibration error count smoothly instead of flatly.
-      It only ranks hypotheses: the pose-graph solve of the best three decides.
-    * ``relinearize_window`` 100 keyframes: older keyframes keep their linearisation point in
-      iSAM2 (still optimised), which bounds the update time (see
-      :class:`~slam_uav.slam.factor_graph.PoseGraph`); the final batch smoothing relinearises
-      everything. 100 keyframes (~50 m) is far beyond where a new range moves a pose.
-    * ``calibrate_range_sigma`` True: a dataset's radio noise is not known beforehand; the
-      main graph uses ``max(cfg.range_sigma_m, 1.4826 * MAD)`` of the window solution's range
-      residuals (a robust standard deviation), so a noisy radio is not over-trusted against
-      the odometry and a clean one keeps the configured sigma.
-    """
-
-    keyframe_distance_m: float = 0.5
-    keyframe_angle_deg: float = 10.0
-    keyframe_max_interval_s: float = 1.0
-    estimate_range_scale: bool = True
-    range_scale_prior_sigma: float = 0.1
-    init_window_m: float = 25.0
-    init_stationary_m: float = 0.3
-    heading_hypotheses: int = 12
-    heading_refine: int = 3
-    heading_score_loss_m: float = 1.0
-    calibrate_range_sigma: bool = True
-    relinearize_window: int | None = 100
+ReplayOptions = ReplayConfig
+"""The former name of the replay's options (now the config's ``replay`` section)."""
 
 
 def default_config() -> FactorGraphConfig:
-    """The replay's back-end config: the live defaults with per-beacon bias states on and the
-    convex Huber kernel. Uncalibrated radios are estimated here (bias and scale states start
-    at zero), and while they are wrong every range looks like an outlier: a redescending kernel
-    (Cauchy, the live default, where the LIDAR already removes the NLOS ranges) would lock them
-    out before the calibration converges."""
-    return FactorGraphConfig(estimate_range_bias=True, robust_kernel="huber")
+    """The replay's back-end config (``replay.graph``'s defaults; see its docstring)."""
+    return RangeOnlyGraphConfig()
 
 
 # --------------------------------------------------------------------------- odometry
@@ -397,14 +356,15 @@ def run_plaza_replay(
     """Replay dataset ``prefix`` (``PREFIX_DR.txt``, ``PREFIX_TD.txt``, ``PREFIX_.mat``).
 
     Writes ``results.json``, ``trajectory_est.tum`` (smoothed keyframes) and
-    ``trajectory_gt.tum`` into ``out_dir`` and returns the results. ``cfg`` defaults to
-    :func:`default_config`; ``progress(done, total)`` is called once per keyframe.
+    ``trajectory_gt.tum`` into ``out_dir`` and returns the results. ``options`` defaults to
+    the config's ``replay`` defaults, ``cfg`` (the factor graph's) to ``options.graph``;
+    ``progress(done, total)`` is called once per keyframe.
     ATEs are planar RMSEs against the ground truth interpolated at the keyframe times, without
     any alignment.
     """
     wall0 = time.perf_counter()
-    cfg = default_config() if cfg is None else cfg
-    opts = ReplayOptions() if options is None else options
+    opts = ReplayConfig() if options is None else options
+    cfg = opts.graph if cfg is None else cfg
     out = _prepare_out_dir(out_dir)
     data = read_plaza(prefix)
     anchors = {j: np.array([xy[0], xy[1], 0.0]) for j, xy in data.beacons.items()}
@@ -504,7 +464,7 @@ def _results(
         "range_bias_m": {str(j): graph.range_bias(j, smoothed=True) for j in beacons},
         "range_scale_error": {str(j): graph.range_scale_error(j, smoothed=True) for j in beacons},
         "config": cfg.model_dump(),
-        "options": asdict(opts),
+        "options": opts.options(),
         "evaluation": "planar position RMSE against GT interpolated at the keyframe times, "
         "no alignment; online = each keyframe's iSAM2 estimate right after its own update "
         "(the start prior comes from the init window's solve: an initialisation delay of "
