@@ -13,11 +13,13 @@ import numpy as np
 import pytest
 from scipy.io import savemat
 
+from slam_uav.config import ReplayConfig
 from slam_uav.errors import UserError
 from slam_uav.eval.trajectory_metrics import ate_rmse, rpe
 from slam_uav.io.plaza import plaza_paths
 from slam_uav.io.tum import read_tum
-from slam_uav.replay import ReplayOptions, integrate_odometry, run_plaza_replay
+from slam_uav.replay import run_plaza_replay
+from slam_uav.slam.odometry_path import integrate_odometry
 
 ROOT = Path(__file__).resolve().parents[1]
 PLAZA2 = ROOT.parent / "shared" / "datasets" / "plaza2" / "Plaza2"
@@ -178,7 +180,7 @@ def test_too_few_ranges_to_initialise_is_a_user_error(tmp_path):
     td = plaza_paths(prefix)[1]
     td.write_text("\n".join(td.read_text().splitlines()[-2:]) + "\n")
     with pytest.raises(UserError, match="too few ranges"):
-        run_plaza_replay(prefix, tmp_path / "out", options=ReplayOptions(init_window_m=5.0))
+        run_plaza_replay(prefix, tmp_path / "out", options=ReplayConfig(init_window_m=5.0))
 
 
 def test_plaza2_replay_reaches_the_ate_goal(tmp_path):

@@ -17,14 +17,37 @@ pass is one-sided: a range reading longer than predicted weighs ``LONG_WEIGHT`` 
 short by as much (short readings are noise, long ones noise or NLOS), which fits the lower
 envelope of the ranges; the second pass drops the ranges that read clearly long at that
 solution and refits the rest with a symmetric loss.
+
+The range-only initialiser (:func:`range_only_start`, the replay of recorded range-only
+datasets, whose radios are uncalibrated) scores the same heading hypotheses with a robust
+trilateration of the start against anchors shifted by the rotated odometry path, then solves
+the best few as a pose graph over the start window (bias and scale states, robust kernel) and
+keeps the lowest graph cost.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import least_squares
+
+from slam_uav.config import FactorGraphConfig, ReplayConfig
+from slam_uav.errors import UserError
+from slam_uav.slam import se2
+from slam_uav.slam.factor_graph import PoseGraph
+from slam_uav.slam.odometry_path import OdometryPath
+from slam_uav.slam.range_graph import feed_graph, range_graph
+from slam_uav.slam.range_plan import RangePlan
+from slam_uav.slam.trilateration import trilaterate
+
+__all__ = [
+    "InitialAlignment",
+    "RangeOnlyStart",
+    "align_odometry_to_anchors",
+    "range_only_start",
+]
 
 LONG_WEIGHT = 0.03
 """Weight of a long-reading residual in the first, one-sided pass (see the module docstring)."""
@@ -164,3 +187,119 @@ def align_odometry_to_anchors(
         cost_ratio=ratio,
         ranges_used=n,
     )
+
+
+# --------------------------------------------------------------------------- range-only start
+
+
+@dataclass(frozen=True)
+class RangeOnlyStart:
+    """The start pose found from ranges + odometry, with the sigmas for its prior."""
+
+    pose: np.ndarray  # (3,) keyframe 0, world frame, m, m, rad
+    sigmas: np.ndarray  # (3,) m, m, rad (body axes)
+    stationary_xy: np.ndarray | None  # trilaterated from the ranges taken while standing still
+    heading_costs: dict[float, float]  # hypothesis (rad) -> window graph cost (refined ones)
+    window_keyframes: int
+    range_sigma_m: float  # robust std of the window solution's range residuals, m
+
+
+def range_only_start(
+    plan: RangePlan,
+    path: OdometryPath,
+    anchors: Mapping[int, np.ndarray],
+    cfg: FactorGraphConfig,
+    opts: ReplayConfig,
+) -> RangeOnlyStart:
+    """Start pose from the first ranges and the odometry only (never from the ground truth).
+
+    1. The ranges of the start window (first ``init_window_m`` of travel) are scored for every
+       heading hypothesis: with heading ``h`` the tag at a range's time is at
+       ``s + R(h) q(t)`` (``q`` the odometry path), so the start ``s`` is a robust
+       trilateration against anchors shifted by ``-R(h) q(t)``.
+    2. The best ``heading_refine`` hypotheses are solved as a full pose graph over the window
+       (same back-end: bias/scale states, robust kernel, batch LM) with a loose prior; the
+       lowest total cost wins and its solved start pose is returned.
+    The prior sigmas are the window solution's marginal sigmas (never below the config's
+    prior sigmas), so the main graph trusts the start exactly as much as the window does.
+    ``anchors``: beacon id -> ``(3,)`` world position, m.
+    """
+    t_end = path.time_at_distance(opts.init_window_m)
+    in_window = plan.range_t <= t_end
+    n_beacons = len(np.unique(plan.range_beacon[in_window]))
+    if in_window.sum() < 3 or n_beacons < 2:
+        raise UserError("too few ranges in the start window to initialise the pose")
+    stationary = _stationary_fix(plan, path, anchors, opts)
+    last_step = int(np.searchsorted(plan.kf_t, t_end, side="right")) - 1
+    scored = _score_headings(plan, path, anchors, in_window, opts)
+    best: tuple[float, np.ndarray, np.ndarray, float] | None = None
+    costs: dict[float, float] = {}
+    for heading, xy in scored[: opts.heading_refine]:
+        start = se2.compose(np.array([xy[0], xy[1], heading]), plan.kf_odom[0])
+        graph = range_graph(cfg, anchors, opts)
+        loose = np.array([10.0 * cfg.prior_sigma_xy_m] * 2 + [np.pi / opts.heading_hypotheses])
+        feed_graph(graph, plan, start, loose, last_step=last_step)
+        solved = graph.smoothed()
+        cost = graph.total_error(smoothed=True)
+        costs[float(heading)] = cost
+        if best is None or cost < best[0]:
+            best = (cost, solved[0], _marginal_sigmas(graph, cfg), _robust_sigma(graph))
+    assert best is not None
+    return RangeOnlyStart(
+        pose=best[1],
+        sigmas=best[2],
+        stationary_xy=stationary,
+        heading_costs=costs,
+        window_keyframes=last_step + 1,
+        range_sigma_m=best[3],
+    )
+
+
+def _robust_sigma(graph: PoseGraph) -> float:
+    """1.4826 * MAD of the smoothed range residuals (m): a robust standard deviation."""
+    r = graph.residuals(smoothed=True).residual_m
+    return float(1.4826 * np.median(np.abs(r - np.median(r))))
+
+
+def _stationary_fix(
+    plan: RangePlan, path: OdometryPath, anchors: Mapping[int, np.ndarray], opts: ReplayConfig
+) -> np.ndarray | None:
+    """Trilaterate the start from per-beacon median ranges taken before moving, if possible."""
+    t_move = path.time_at_distance(opts.init_stationary_m)
+    sel = plan.range_t <= t_move
+    ids = np.unique(plan.range_beacon[sel])
+    if len(ids) < 3:
+        return None
+    r = np.array([np.median(plan.range_m[sel & (plan.range_beacon == j)]) for j in ids])
+    return trilaterate(np.array([anchors[j] for j in ids]), r, 0.0).xy
+
+
+def _score_headings(
+    plan: RangePlan,
+    path: OdometryPath,
+    anchors: Mapping[int, np.ndarray],
+    in_window: np.ndarray,
+    opts: ReplayConfig,
+) -> list[tuple[float, np.ndarray]]:
+    """Heading hypotheses sorted by robust misfit: ``[(heading, start xy), ...]``."""
+    q = path.xy_at(plan.range_t[in_window])  # tag positions in the odometry frame
+    a = np.array([anchors[j] for j in plan.range_beacon[in_window]])
+    r = plan.range_m[in_window]
+    results = []
+    count = opts.heading_hypotheses
+    for heading in np.arange(count) * (2.0 * np.pi / count):
+        c, s = np.cos(heading), np.sin(heading)
+        shifted = a.copy()
+        shifted[:, 0] -= c * q[:, 0] - s * q[:, 1]
+        shifted[:, 1] -= s * q[:, 0] + c * q[:, 1]
+        sol = trilaterate(shifted, r, 0.0, loss_scale_m=opts.heading_score_loss_m)
+        results.append((sol.rms_residual, float(heading), sol.xy))
+    results.sort(key=lambda x: x[0])
+    return [(h, xy) for _, h, xy in results]
+
+
+def _marginal_sigmas(graph: PoseGraph, cfg: FactorGraphConfig) -> np.ndarray:
+    """Marginal sigmas of keyframe 0 (body axes), floored at the config's prior sigmas."""
+    cov = graph.covariance(0, frame="body")
+    floor = np.array([cfg.prior_sigma_xy_m, cfg.prior_sigma_xy_m, cfg.prior_sigma_yaw_rad])
+    return np.maximum(np.sqrt(np.diag(cov)), floor)
