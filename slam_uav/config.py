@@ -283,6 +283,9 @@ class ReplayConfig(Section):
     * ``keyframe_distance_m`` 0.5: the back-end's cost grows with keyframes, the information
       does not (odometry between keyframes is integrated exactly); half a metre keeps the lever
       arms of the associated ranges well below the distance between keyframes' ranges.
+      The three keyframe thresholds drive the shared
+      :class:`~slam_uav.slam.odometry.KeyframeSelector` (motion measured as the straight-line
+      displacement and the turn since the last keyframe, as in the live pipeline).
     * ``keyframe_angle_deg`` 10 and ``keyframe_max_interval_s`` 1: the live pipeline's
       :class:`KeyframeConfig` defaults (turns in place and stops still get keyframes, so no
       range is associated across a long gap).
@@ -313,7 +316,7 @@ class ReplayConfig(Section):
     """
 
     keyframe_distance_m: float = Field(
-        0.5, gt=0.0, le=10.0, description="new keyframe after this odometry motion, m"
+        0.5, gt=0.0, le=10.0, description="new keyframe after moving this far from the last, m"
     )
     keyframe_angle_deg: float = Field(10.0, gt=0.0, le=180.0, description="or this turn, deg")
     keyframe_max_interval_s: float = Field(1.0, gt=0.0, le=60.0, description="or this time, s")

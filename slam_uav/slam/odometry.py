@@ -266,6 +266,15 @@ class KeyframeSelector:
         self.last = Keyframe(last.index + 1, float(t), pose, rel, reason)
         return self.last
 
+    @classmethod
+    def select_indices(cls, cfg: KeyframeConfig, t: np.ndarray, poses: np.ndarray) -> np.ndarray:
+        """Keyframes of a whole recorded path: indices into ``t`` ``(N,)`` (s) and ``poses``
+        ``(N, 3)`` (odometry frame, m, m, rad), offered in order to a fresh selector (the
+        rule of :meth:`update`; index 0 is always one)."""
+        selector = cls(cfg)
+        chosen = [i for i in range(len(t)) if selector.update(t[i], poses[i]) is not None]
+        return np.array(chosen, dtype=int)
+
     def _reason(self, rel: np.ndarray, dt_s: float) -> str | None:
         if math.hypot(rel[0], rel[1]) >= self.cfg.distance_m - _THRESHOLD_EPS:
             return "distance"

@@ -1,9 +1,9 @@
 """Range-only SLAM back end for recorded datasets: odometry increments + ranges to known beacons.
 
 The pipeline feeds the same :class:`~slam_uav.slam.factor_graph.PoseGraph` that the live
-mission uses: odometry increments are integrated into a path (:mod:`.odometry_path`), Pose2
-keyframes are picked along it and each range becomes a range factor on the keyframe nearest
-in time, the odometry motion between the two being the lever arm
+mission uses: odometry increments are integrated into a path (:mod:`.odometry_path`), the
+shared keyframe selector picks Pose2 keyframes along it and each range becomes a range factor
+on the keyframe nearest in time, the odometry motion between the two being the lever arm
 (:mod:`.range_plan`); per-beacon bias (and scale) states absorb the radios' calibration errors
 and a robust kernel the multipath (:mod:`.range_graph`). The start pose comes from the ranges
 and the odometry alone (:func:`~slam_uav.slam.initializer.range_only_start`).

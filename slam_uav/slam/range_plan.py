@@ -1,9 +1,9 @@
 """Range-only SLAM's plan: keyframes along an odometry path and the ranges associated to them.
 
-Keyframes are made after ``distance_m`` travelled, ``angle_deg`` turned or ``max_interval_s``
-passed, plus the path's last sample so that every range has a keyframe at or after it. Each
-range goes to the keyframe nearest in time; the odometry motion between that keyframe and the
-range's time is its *lever arm* (the tag's position in the keyframe's body frame).
+Keyframes are chosen by the shared :class:`~slam_uav.slam.odometry.KeyframeSelector` (the live
+pipeline's rule), plus the path's last sample so that every range has a keyframe at or after
+it. Each range goes to the keyframe nearest in time; the odometry motion between that keyframe
+and the range's time is its *lever arm* (the tag's position in the keyframe's body frame).
 Everything here is in the odometry frame (no world frame yet).
 """
 
@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from slam_uav.config import KeyframeConfig
+from slam_uav.slam.odometry import KeyframeSelector
 from slam_uav.slam.odometry_path import OdometryPath
 
 __all__ = ["RangePlan", "keyframe_indices", "make_plan"]
@@ -35,19 +36,10 @@ class RangePlan:
 
 def keyframe_indices(path: OdometryPath, cfg: KeyframeConfig) -> np.ndarray:
     """Indices into ``path`` of the keyframes (sample 0 first, the last sample last)."""
-    angle = np.deg2rad(cfg.angle_deg)
-    keep = [0]
-    ref = 0
-    for i in range(1, len(path.t)):
-        moved = path.distance[i] - path.distance[ref]
-        turned = abs(path.pose[i, 2] - path.pose[ref, 2])
-        waited = path.t[i] - path.t[ref]
-        if moved >= cfg.distance_m or turned >= angle or waited >= cfg.max_interval_s:
-            keep.append(i)
-            ref = i
+    keep = KeyframeSelector.select_indices(cfg, path.t, path.pose)
     if keep[-1] != len(path.t) - 1:
-        keep.append(len(path.t) - 1)
-    return np.array(keep, dtype=int)
+        keep = np.append(keep, len(path.t) - 1)
+    return keep
 
 
 def make_plan(
