@@ -22,7 +22,8 @@ The range-only initialiser (:func:`range_only_start`, the replay of recorded ran
 datasets, whose radios are uncalibrated) scores the same heading hypotheses with a robust
 trilateration of the start against anchors shifted by the rotated odometry path, then solves
 the best few as a pose graph over the start window (bias and scale states, robust kernel) and
-keeps the lowest graph cost.
+keeps the lowest graph cost. Both rotate the odometry path by a hypothesis the same way
+(:func:`rotate_xy`).
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ __all__ = [
     "RangeOnlyStart",
     "align_odometry_to_anchors",
     "range_only_start",
+    "rotate_xy",
 ]
 
 LONG_WEIGHT = 0.03
@@ -62,6 +64,14 @@ class InitialAlignment:
     rms_residual_m: float
     cost_ratio: float  # best cost / second-best distinct minimum (small: unambiguous)
     ranges_used: int
+
+
+def rotate_xy(xy: np.ndarray, heading_rad: float) -> np.ndarray:
+    """Points ``xy`` ``(..., 2)`` rotated by ``heading_rad`` about the origin:
+    ``(c x - s y, s x + c y)`` (odometry-frame offsets as world-frame offsets), m."""
+    c, s = np.cos(heading_rad), np.sin(heading_rad)
+    x, y = xy[..., 0], xy[..., 1]
+    return np.stack((c * x - s * y, s * x + c * y), axis=-1)
 
 
 def _residuals(params, tag_xy_odom, tag_z, anchors, ranges):
@@ -116,54 +126,68 @@ def align_odometry_to_anchors(
         range_sigma_m: range noise, sets the robust loss scale.
         headings: number of evenly spaced initial heading hypotheses.
     """
-    tag_xy_odom = np.asarray(tag_xy_odom, dtype=float)
+    data = (np.asarray(tag_xy_odom, dtype=float), tag_z_m, anchor_xyz, ranges_m)
     n = len(ranges_m)
     if n < 6:
         raise ValueError(f"need at least 6 ranges to align, got {n}")
+    solutions = _one_sided_fits(data, range_sigma_m, headings)
+    best, data, n = _refit_without_long_ranges(solutions[0], data, range_sigma_m, n)
+    x = best.x.copy()
+    x[2] = (x[2] + np.pi) % (2 * np.pi) - np.pi
+    res = _residuals(best.x, *data)
+    return InitialAlignment(
+        transform=x,
+        covariance=_covariance(best.jac, range_sigma_m),
+        rms_residual_m=float(np.sqrt(np.mean(res**2))),
+        cost_ratio=_cost_ratio(solutions, best),
+        ranges_used=n,
+    )
+
+
+def _one_sided_fits(data: tuple, range_sigma_m: float, headings: int) -> list:
+    """The one-sided fit from every heading hypothesis, lowest cost first (scipy results)."""
+    tag_xy_odom, _, anchor_xyz, _ = data
     centre = anchor_xyz[:, :2].mean(axis=0)
     solutions = []
     for th in np.linspace(-np.pi, np.pi, headings, endpoint=False):
-        c, s = np.cos(th), np.sin(th)
         mean_tag = tag_xy_odom.mean(axis=0)
-        start = np.array(
-            [
-                centre[0] - (c * mean_tag[0] - s * mean_tag[1]),
-                centre[1] - (s * mean_tag[0] + c * mean_tag[1]),
-                th,
-            ]
-        )
+        start = np.array([*(centre - rotate_xy(mean_tag, th)), th])
         sol = least_squares(
             _one_sided_residuals,
             start,
             jac=_one_sided_jacobian,
-            args=(tag_xy_odom, tag_z_m, anchor_xyz, ranges_m),
+            args=data,
             loss="soft_l1",
             f_scale=2.0 * range_sigma_m,
             method="trf",
         )
         solutions.append(sol)
     solutions.sort(key=lambda s: s.cost)
-    best = solutions[0]
-    # second pass without the ranges the first pass explains worst on the long side: a
-    # non-line-of-sight range only ever reads long
-    res = _residuals(best.x, tag_xy_odom, tag_z_m, anchor_xyz, ranges_m)
+    return solutions
+
+
+def _refit_without_long_ranges(best, data: tuple, range_sigma_m: float, n: int):
+    """Second pass without the ranges the first pass explains worst on the long side (a
+    non-line-of-sight range only ever reads long): ``(solution, data used, ranges used)``."""
+    res = _residuals(best.x, *data)
     keep = res > -3.0 * range_sigma_m  # residual = predicted - measured
     if keep.sum() >= 6 and not keep.all():
-        tag_xy_odom, tag_z_m = tag_xy_odom[keep], tag_z_m[keep]
-        anchor_xyz, ranges_m = anchor_xyz[keep], ranges_m[keep]
+        data = tuple(column[keep] for column in data)
         best = least_squares(
             _residuals,
             best.x,
             jac=_jacobian,
-            args=(tag_xy_odom, tag_z_m, anchor_xyz, ranges_m),
+            args=data,
             loss="soft_l1",
             f_scale=range_sigma_m,
             method="trf",
         )
         n = int(keep.sum())
-    x = best.x.copy()
-    x[2] = (x[2] + np.pi) % (2 * np.pi) - np.pi
-    # the runner-up: the best solution that is a genuinely different minimum
+    return best, data, n
+
+
+def _cost_ratio(solutions: list, best) -> float:
+    """Best cost / the best genuinely different minimum's cost (0 when there is none)."""
     other = next(
         (
             s
@@ -173,20 +197,15 @@ def align_odometry_to_anchors(
         ),
         None,
     )
-    ratio = float(best.cost / other.cost) if other is not None and other.cost > 0 else 0.0
-    jac = best.jac
+    return float(best.cost / other.cost) if other is not None and other.cost > 0 else 0.0
+
+
+def _covariance(jac: np.ndarray, range_sigma_m: float) -> np.ndarray:
+    """``(J^T J)^-1 sigma^2`` (3, 3), or unit variances when ``J^T J`` is singular."""
     try:
-        cov = np.linalg.inv(jac.T @ jac) * range_sigma_m**2
+        return np.linalg.inv(jac.T @ jac) * range_sigma_m**2
     except np.linalg.LinAlgError:
-        cov = np.diag([1.0, 1.0, 1.0])
-    res = _residuals(best.x, tag_xy_odom, tag_z_m, anchor_xyz, ranges_m)
-    return InitialAlignment(
-        transform=x,
-        covariance=cov,
-        rms_residual_m=float(np.sqrt(np.mean(res**2))),
-        cost_ratio=ratio,
-        ranges_used=n,
-    )
+        return np.diag([1.0, 1.0, 1.0])
 
 
 # --------------------------------------------------------------------------- range-only start
@@ -288,10 +307,8 @@ def _score_headings(
     results = []
     count = opts.heading_hypotheses
     for heading in np.arange(count) * (2.0 * np.pi / count):
-        c, s = np.cos(heading), np.sin(heading)
         shifted = a.copy()
-        shifted[:, 0] -= c * q[:, 0] - s * q[:, 1]
-        shifted[:, 1] -= s * q[:, 0] + c * q[:, 1]
+        shifted[:, :2] -= rotate_xy(q, heading)
         sol = trilaterate(shifted, r, 0.0, loss_scale_m=opts.heading_score_loss_m)
         results.append((sol.rms_residual, float(heading), sol.xy))
     results.sort(key=lambda x: x[0])

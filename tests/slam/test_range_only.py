@@ -1,5 +1,5 @@
 """The range-only back end's parts: odometry path, keyframes (the shared selector), range
-association with lever arms."""
+association with lever arms, and the rotation the two initialisers share."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from slam_uav.config import KeyframeConfig
+from slam_uav.slam.initializer import rotate_xy
 from slam_uav.slam.odometry import KeyframeSelector
 from slam_uav.slam.odometry_path import integrate_odometry
 from slam_uav.slam.range_plan import keyframe_indices, make_plan
@@ -53,3 +54,9 @@ def test_each_range_goes_to_the_nearest_keyframe_with_its_lever_arm():
     # a range is fed at the first keyframe at or after its time, never before its keyframe
     assert np.all(plan.kf_t[plan.range_step] >= range_t - 1e-12)
     assert np.all(plan.range_step >= plan.range_kf)
+
+
+def test_rotate_xy_turns_points_counter_clockwise():
+    xy = np.array([[1.0, 0.0], [0.0, 2.0]])
+    np.testing.assert_allclose(rotate_xy(xy, np.pi / 2), [[0.0, 1.0], [-2.0, 0.0]], atol=1e-15)
+    np.testing.assert_allclose(rotate_xy(np.array([1.0, 1.0]), np.pi), [-1.0, -1.0])
