@@ -501,12 +501,22 @@ def replay_plaza_cmd(
         str, typer.Argument(help="dataset prefix, e.g. ../shared/datasets/plaza2/Plaza2")
     ],
     out: Annotated[Path | None, typer.Option(help="output folder [runs/replay-NAME]")] = None,
+    config: Annotated[
+        Path | None, typer.Option(help="TOML or YAML config file (its replay section)")
+    ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set", help="override a config value: key=value, e.g. replay.init_window_m=30"
+        ),
+    ] = None,
 ) -> None:
     """Range-only SLAM on a Plaza dataset (PREFIX_DR.txt, PREFIX_TD.txt, PREFIX_.mat)."""
 
     from slam_uav.mission import prepare_output_dir
     from slam_uav.replay import run_plaza_replay
 
+    options = load_config(config, set_ or []).replay
     out_dir = out if out is not None else Path("runs") / f"replay-{Path(prefix).name}"
     prepare_output_dir(out_dir)
     progress = Progress(
@@ -524,7 +534,7 @@ def replay_plaza_cmd(
         def report(done: int, total: int) -> None:
             progress.update(task, completed=done, total=total)
 
-        res = run_plaza_replay(prefix, out_dir, progress=report)
+        res = run_plaza_replay(prefix, out_dir, progress=report, options=options)
     table = Table(title=f"replay {prefix}", show_header=False)
     for key in ("ate_rmse_m", "ate_online_rmse_m", "ate_dead_reckoning_rmse_m"):
         table.add_row(key, json.dumps(res.get(key)))

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from scipy.io import savemat
 
+from slam_uav.cli import main
 from slam_uav.config import ReplayConfig
 from slam_uav.errors import UserError
 from slam_uav.eval.trajectory_metrics import ate_rmse, rpe
@@ -195,3 +196,27 @@ def test_plaza2_replay_reaches_the_ate_goal(tmp_path):
     # the radios read ~7 % long (the README's +1.9..3.7 m "bias" is mostly a scale error)
     for j in ("0", "1", "5", "6"):
         assert 0.04 < results["range_scale_error"][j] < 0.10
+
+
+def test_the_replay_command_takes_its_options_from_the_config(tmp_path, synthetic_run):
+    """``--config`` and ``--set`` reach the replay section; the results name what ran."""
+    prefix = synthetic_run[0]
+    conf = tmp_path / "replay.toml"
+    conf.write_text("[replay]\ninit_window_m = 20.0\n[replay.graph]\nrange_sigma_m = 0.5\n")
+    out = tmp_path / "out"
+    args = ["replay", "plaza", str(prefix), "--out", str(out), "--config", str(conf)]
+    assert main([*args, "--set", "replay.keyframe_distance_m=0.7"]) == 0
+    results = json.loads((out / "results.json").read_text())
+    assert results["options"]["keyframe_distance_m"] == 0.7
+    assert results["options"]["init_window_m"] == 20.0
+    assert results["config"]["range_sigma_m"] >= 0.5
+    assert results["config"]["robust_kernel"] == "huber"  # replay.graph's own default kept
+    assert results["num_keyframes"] < synthetic_run[2]["num_keyframes"]
+
+
+def test_an_unknown_replay_key_is_one_line_exit_2(tmp_path, synthetic_run, capsys):
+    args = ["replay", "plaza", str(synthetic_run[0]), "--out", str(tmp_path / "out")]
+    assert main([*args, "--set", "replay.keyframe_distance=0.3"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "slam-uav: error: unknown config key 'replay.keyframe_distance'"
+    assert not (tmp_path / "out").exists()
