@@ -4,7 +4,6 @@ association with lever arms, and the rotation the two initialisers share."""
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from slam_uav.config import KeyframeConfig
 from slam_uav.slam.initializer import rotate_xy
@@ -46,14 +45,15 @@ def test_each_range_goes_to_the_nearest_keyframe_with_its_lever_arm():
     path = quarter_turn_path()
     range_t = np.array([0.0, 0.72, 2.3])
     plan = make_plan(path, CFG, range_t, np.array([3, 4, 3]), np.array([5.0, 6.0, 7.0]))
-    kf_of = plan.kf_t[plan.range_kf]
-    assert np.all(np.abs(kf_of - range_t) <= np.diff(plan.kf_t).max() / 2 + 1e-12)
-    # the tag at 0.72 s is 0.2 m ahead of the keyframe at 0.5 s (or 0.08 m behind 0.8 s)
-    lever = plan.range_lever[1]
-    assert lever == pytest.approx([path.xy_at(np.array([0.72]))[0, 0] - kf_of[1] * 1.0, 0.0])
+    np.testing.assert_allclose(plan.kf_t[plan.range_kf], [0.0, 0.5, 2.5], atol=1e-12)
+    # 0.72 s: 0.22 m ahead of the keyframe at 0.5 s (x = t on the first straight)
+    np.testing.assert_allclose(plan.range_lever[1], [0.22, 0.0], atol=1e-9)
+    # 2.3 s: 0.2 m behind the keyframe at 2.5 s, which heads +y after the turn (body frame)
+    np.testing.assert_allclose(plan.range_lever[2], [-0.2, 0.0], atol=1e-9)
     # a range is fed at the first keyframe at or after its time, never before its keyframe
     assert np.all(plan.kf_t[plan.range_step] >= range_t - 1e-12)
     assert np.all(plan.range_step >= plan.range_kf)
+    assert plan.range_beacon.tolist() == [3, 4, 3] and plan.range_m.tolist() == [5.0, 6.0, 7.0]
 
 
 def test_rotate_xy_turns_points_counter_clockwise():
