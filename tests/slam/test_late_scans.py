@@ -9,6 +9,7 @@ import pytest
 
 from slam_uav.config import load_config
 from slam_uav.mission import Mission
+from slam_uav.mission import mission as mission_core
 from slam_uav.mission import vehicle as mission_mod
 from slam_uav.slam.estimator import Estimator
 from slam_uav.slam.front_end import FrontEnd
@@ -37,7 +38,7 @@ def recorded():
 
     mp = pytest.MonkeyPatch()
     mp.setattr(mission_mod, "feed_estimator", spy)
-    mp.setattr(mission_mod, "Estimator", Recording)
+    mp.setattr(mission_core, "Estimator", Recording)
     try:
         Mission(load_world_spec("small"), "tour", 0, cfg).run()
     finally:
