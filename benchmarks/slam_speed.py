@@ -27,8 +27,9 @@ def main() -> int:
     outcome = Mission(load_world_spec(args.world), "tour", 0, Config()).run()
     est = outcome.estimator
     res = outcome.results
-    scan = np.array(est.log.scan_ms)
-    upd = np.array(est.graph.update_ms)
+    stats = est.stats()
+    scan = np.array(stats.scan_ms)
+    upd = np.array(stats.isam_update_ms)
     tenth = max(len(upd) // 10, 1)
     first, last = upd[:tenth], upd[-tenth:]
     print(

@@ -47,3 +47,34 @@ def test_estimation_and_planning_never_mention_ground_truth():
                 if word in text:
                     offenders.append(f"{path.relative_to(ROOT)}: {word}")
     assert not offenders, offenders
+
+
+MAX_FUNCTION_LINES = 60
+MAX_LOOP_LINES = 40
+
+
+def _functions(path: Path):
+    import ast
+
+    tree = ast.parse(path.read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            yield node.name, node.lineno, node.end_lineno - node.lineno + 1
+
+
+def test_every_function_reads_in_one_screen():
+    """No function of the package is longer than 60 lines (docstring included)."""
+    too_long = [
+        f"{path.relative_to(ROOT)}:{line} {name} ({n} lines)"
+        for path in sorted((ROOT / "slam_uav").rglob("*.py"))
+        for name, line, n in _functions(path)
+        if n > MAX_FUNCTION_LINES
+    ]
+    assert not too_long, "\n".join(too_long)
+
+
+def test_the_mission_loop_reads_in_one_screen():
+    """The environment loop (sense, evaluate, navigate, control, hooks) stays small: what a
+    step does lives in the parts."""
+    sizes = {name: n for name, _, n in _functions(ROOT / "slam_uav" / "mission" / "mission.py")}
+    assert sizes["_loop"] <= MAX_LOOP_LINES
