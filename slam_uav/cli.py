@@ -396,7 +396,7 @@ def replay_plaza_cmd(
     """Range-only SLAM on a Plaza dataset (PREFIX_DR.txt, PREFIX_TD.txt, PREFIX_.mat)."""
 
     from slam_uav.mission import prepare_output_dir
-    from slam_uav.replay import run_plaza_replay
+    from slam_uav.mission.replay import run_plaza_replay
 
     options = load_config(config, set_ or []).replay
     out_dir = out if out is not None else Path("runs") / f"replay-{Path(prefix).name}"

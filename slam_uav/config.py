@@ -277,7 +277,7 @@ class RangeOnlyGraphConfig(FactorGraphConfig):
 
 
 class ReplayConfig(Section):
-    """Front-end choices of the range-only replay (slam_uav/replay.py); none is tuned to a
+    """Front-end choices of the range-only replay (slam_uav/mission/replay.py); none is tuned to a
     particular dataset.
 
     * ``keyframe_distance_m`` 0.5: the back-end's cost grows with keyframes, the information

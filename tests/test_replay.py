@@ -19,7 +19,7 @@ from slam_uav.errors import UserError
 from slam_uav.eval.trajectory_metrics import ate_rmse, rpe
 from slam_uav.io.plaza import plaza_paths
 from slam_uav.io.tum import read_tum
-from slam_uav.replay import run_plaza_replay
+from slam_uav.mission.replay import run_plaza_replay
 from slam_uav.slam.odometry_path import integrate_odometry
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,29 +1,35 @@
-"""A mission built from parts: vehicles, a schedule, the evaluation, a termination rule,
-hooks and a results builder. :class:`Mission` flies one run; :func:`run_mission` also
-validates the inputs and writes the outputs. See :mod:`slam_uav.mission.mission`."""
+"""The wiring of runs: a mission built from parts (vehicles, a schedule, the evaluation, a
+termination rule, hooks and a results builder; :mod:`slam_uav.mission.mission`) and the replay
+driver of recorded datasets (:mod:`slam_uav.mission.replay`).
 
-from slam_uav.mission.mission import (
-    NAV_RATE_HZ,
-    NAVS,
-    PLANNERS,
-    TRAJECTORY_RATE_HZ,
-    Mission,
-    MissionOutcome,
-    tour_waypoints,
-)
-from slam_uav.mission.outputs import prepare_output_dir, run_mission, write_outputs
-from slam_uav.mission.results import git_commit
+:class:`Mission` flies one run; :func:`run_mission` also validates the inputs and writes the
+outputs. The names below load lazily, so ``slam_uav.mission.replay`` needs no physics engine.
+"""
 
-__all__ = [
-    "NAVS",
-    "NAV_RATE_HZ",
-    "PLANNERS",
-    "TRAJECTORY_RATE_HZ",
-    "Mission",
-    "MissionOutcome",
-    "git_commit",
-    "prepare_output_dir",
-    "run_mission",
-    "tour_waypoints",
-    "write_outputs",
-]
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "NAVS": "mission",
+    "NAV_RATE_HZ": "mission",
+    "PLANNERS": "mission",
+    "TRAJECTORY_RATE_HZ": "mission",
+    "Mission": "mission",
+    "MissionOutcome": "mission",
+    "tour_waypoints": "mission",
+    "prepare_output_dir": "outputs",
+    "run_mission": "outputs",
+    "write_outputs": "outputs",
+    "git_commit": "results",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'slam_uav.mission' has no attribute {name!r}")
+    return getattr(importlib.import_module(f"slam_uav.mission.{module}"), name)

@@ -31,7 +31,7 @@ import pytest
 
 from slam_uav.config import load_config
 from slam_uav.mission import run_mission
-from slam_uav.replay import run_plaza_replay
+from slam_uav.mission.replay import run_plaza_replay
 
 HERE = Path(__file__).resolve().parent
 PLAZA = HERE.parents[1].parent / "shared" / "datasets" / "plaza2" / "Plaza2"
