@@ -41,8 +41,14 @@ def nav_report(runs: list[dict[str, Any]], out: Path) -> str:
 
 
 def _nav_figures(runs: list[dict[str, Any]], world: str, out: Path) -> None:
-    """WORLD_trajectories.png, WORLD_stops.png and WORLD_coverage.png."""
-    from slam_uav.viz.figures import plot_nav_coverage, plot_nav_stops, plot_nav_trajectories
+    """WORLD_trajectories.png, WORLD_stops.png, WORLD_coverage.png and
+    WORLD_coverage_distance.png."""
+    from slam_uav.viz.figures import (
+        plot_nav_coverage,
+        plot_nav_coverage_distance,
+        plot_nav_stops,
+        plot_nav_trajectories,
+    )
     from slam_uav.world.truth_map import truth_raster
     from slam_uav.world.world_source import resolve_world, world_label
 
@@ -54,6 +60,8 @@ def _nav_figures(runs: list[dict[str, Any]], world: str, out: Path) -> None:
     files.save_figure(trajectories, out / f"{label}_trajectories.png")
     files.save_figure(plot_nav_stops(runs, world), out / f"{label}_stops.png")
     files.save_figure(plot_nav_coverage(runs, world), out / f"{label}_coverage.png")
+    by_distance = plot_nav_coverage_distance(runs, world)
+    files.save_figure(by_distance, out / f"{label}_coverage_distance.png")
 
 
 def slam_report(runs: list[dict[str, Any]], out: Path) -> str:

@@ -9,6 +9,7 @@ from __future__ import annotations
 from typing import Any
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -61,7 +62,10 @@ NAV_STYLE = {
     "target": ("target-based", "tab:blue"),
     "wall": ("wall following", "tab:red"),
     "explore": ("exploration", "tab:green"),
+    "tsp": ("frontier tour (tsp)", "tab:orange"),
+    "explore_lite": ("explore_lite", "tab:brown"),
 }
+PATH_RATE_HZ = 4.0  # the rate of a nav run's ``path_xy`` (slam_uav.bench.runs)
 
 
 def _nav_order(runs: list[dict[str, Any]]) -> list[str]:
@@ -168,5 +172,62 @@ def plot_nav_coverage(runs: list[dict[str, Any]], world: str) -> Figure:
     ax.grid(alpha=0.3)
     ax.legend()
     ax.set_title(f"{world}: coverage over time")
+    fig.tight_layout()
+    return fig
+
+
+def coverage_against_distance(run: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """(distance flown m, coverage) at each sample of a nav run's coverage series.
+
+    Distance is the planar length of the run's true path (``path_xy``, 4 Hz) up to the
+    sample's time, interpolated between path samples."""
+    series = np.asarray(run["results"].get("coverage_series") or [], dtype=float).reshape(-1, 2)
+    xy = np.asarray(run.get("path_xy") or [], dtype=float).reshape(-1, 2)
+    if len(series) == 0 or len(xy) < 2:
+        return np.zeros(0), np.zeros(0)
+    flown = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))))
+    path_t = np.arange(len(xy)) / PATH_RATE_HZ
+    return np.interp(series[:, 0], path_t, flown), series[:, 1]
+
+
+def _coverage_band(runs, grid_m: np.ndarray) -> tuple[np.ndarray, float]:
+    """(runs, len(grid_m)) coverage each run had reached within each distance (the best
+    measured at or before it; a finished run keeps its last figure), and the longest run's
+    distance, m."""
+    rows, longest = [], 0.0
+    for run in runs:
+        dist, cov = coverage_against_distance(run)
+        if len(dist) == 0:
+            continue
+        best = np.maximum.accumulate(cov)
+        i = np.searchsorted(dist, grid_m, side="right") - 1
+        rows.append(np.where(i >= 0, best[np.clip(i, 0, None)], 0.0))
+        longest = max(longest, float(dist[-1]))
+    return np.array(rows).reshape(-1, len(grid_m)), longest
+
+
+def plot_nav_coverage_distance(runs: list[dict[str, Any]], world: str) -> Figure:
+    """Coverage against distance flown per algorithm: the mean over starts and the band
+    between the lowest and highest run (a finished run holds its last coverage)."""
+    mine = [r for r in runs if r["case"]["world"] == world]
+    fig, ax = plt.subplots(figsize=(8, 4.2))
+    longest = max((coverage_against_distance(r)[0][-1:].sum() for r in mine), default=0.0)
+    grid_m = np.linspace(0.0, max(longest, 1.0), 200)
+    for nav in _nav_order(mine):
+        band, longest = _coverage_band([r for r in mine if r["case"]["nav"] == nav], grid_m)
+        flying = grid_m <= longest
+        if not len(band) or not flying.any():
+            continue
+        label, color = NAV_STYLE.get(nav, (nav, "tab:purple"))
+        x, band = grid_m[flying], band[:, flying]
+        ax.plot(x, band.mean(axis=0), color=color, lw=1.6, label=f"{label} (mean of {len(band)})")
+        ax.fill_between(x, band.min(axis=0), band.max(axis=0), color=color, alpha=0.18, lw=0)
+    ax.axhline(0.95, color="black", lw=0.8, ls="--", label="completion (0.95)")
+    ax.set_xlabel("distance flown [m]")
+    ax.set_ylabel("coverage of reachable free area")
+    ax.set_ylim(0, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title(f"{world}: coverage against distance (band: lowest to highest run)")
     fig.tight_layout()
     return fig

@@ -44,8 +44,8 @@ def test_nav_report_writes_the_named_files(tmp_path):
     runs = [nav_run(s, n) for n in ("target", "wall") for s in (0, 1)]
     table = report_of("nav", runs, tmp_path)
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        "results.csv", "results.parquet", "runs.json", "small_coverage.png", "small_stops.png",
-        "small_trajectories.png", "table.md",
+        "results.csv", "results.parquet", "runs.json", "small_coverage.png",
+        "small_coverage_distance.png", "small_stops.png", "small_trajectories.png", "table.md",
     ]  # fmt: skip
     assert (tmp_path / "table.md").read_text() == table
     assert json.loads((tmp_path / "runs.json").read_text()) == runs

@@ -21,7 +21,8 @@ def test_bench_nav_small(tmp_path: Path):
     )  # fmt: skip
     assert res.returncode == 0, res.stdout + res.stderr
     for name in ("results.csv", "table.md", "runs.json", "small_trajectories.png",
-                 "small_stops.png", "small_coverage.png"):  # fmt: skip
+                 "small_stops.png", "small_coverage.png",
+                 "small_coverage_distance.png"):  # fmt: skip
         assert (out / name).stat().st_size > 0, name
     rows = list(csv.DictReader((out / "results.csv").open()))
     assert sorted((r["nav"], r["start"]) for r in rows) == [
