@@ -1,7 +1,7 @@
 """Planners by name: the built-ins, the entry-point group ``slam_uav.planners``, import paths.
 
-``--nav NAME`` names a built-in (``explore``, ``target``, ``wall``) or a planner that an
-installed distribution registers in the entry-point group ``slam_uav.planners``
+``--nav NAME`` names a built-in (``explore``, ``target``, ``wall``, ``explore_lite``) or a
+planner that an installed distribution registers in the entry-point group ``slam_uav.planners``
 (``NAME = "package.module:ClassName"``; ``pip install`` a package with one and it is there);
 ``--nav package.module:ClassName`` loads a class from an import path (the current directory
 is searched first, so ``--nav my_planner:MyPlanner`` finds ``./my_planner.py``).
@@ -44,6 +44,7 @@ BUILTINS = {
     "explore": "slam_uav.nav.explore:ExplorePlanner",
     "target": "slam_uav.nav.target:TargetPlanner",
     "wall": "slam_uav.nav.wall_follow:WallFollower",
+    "explore_lite": "slam_uav.nav.explore_lite:ExploreLitePlanner",
 }
 RESERVED = ("tour", *NavConfig.model_fields)  # names a plugin cannot take
 METHODS = ("step", "reframe", "visuals", "stats")
