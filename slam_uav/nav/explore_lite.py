@@ -10,14 +10,18 @@ ROS 2 port, read, not copied), and what this module does the same way:
   frontiers under ``min_frontier_size_m`` = 0.5 m dropped; ``orientation_scale`` is 0 and
   unused in the release, so it is left out);
 * the goal is the **centroid** of the cheapest frontier whose centroid is not within
-  5 cells (``|dx|`` and ``|dy|`` below ``5 * resolution``) of a blacklisted goal;
+  5 cells (``|dx|`` and ``|dy|`` below ``5 * resolution``: 0.5 m on the 0.1 m lattice,
+  0.25 m on a usual 0.05 m ROS map) of a blacklisted goal;
 * progress: a goal counts as the same when its centroid moved less than 1 cm; a new goal,
   or a ``min_distance`` (robot to the frontier's nearest cell) below the best so far for
-  the same goal, is progress; no progress for ``progress_timeout_s`` (30 s, sim time)
+  the same goal, is progress (the distance to the frontier's nearest cell, not to the
+  centroid, as the original measures it); no progress for ``progress_timeout_s`` (30 s, sim time)
   blacklists the goal and plans again at once;
 * the same goal is not sent again (move_base keeps flying it; once move_base has ended it,
   the vehicle waits, as explore_lite does, until the frontier changes or the timeout);
 * a goal move_base aborts (no plan) is blacklisted;
+* ``stops`` counts goals move_base reached; the goal usually moves on before (every
+  re-plan sends the centroid of a frontier the last scans changed), so it stays low;
 * no frontier left (``done_reason = "no_frontiers"``) or all of them near blacklisted
   goals (``"all_blacklisted"``): "Exploration stopped". That is explore_lite's early stop;
   there is no look-around or verdict rule (that of ``nav.target`` is not used): the
