@@ -1,10 +1,13 @@
 """Tables for ``slam-uav bench nav`` (the runner is :func:`slam_uav.bench.runs.run_nav`).
 
-One row per mission: world, algorithm, start, seed and what results.json measured. The
-Markdown table gives, per world and algorithm, the completion rate, mean ± sample standard
-deviation of distance (true path, m) and time (sim s) over the runs, coverage, collisions,
-stops and ATE, beside the paper's own Tables 1 and 2 (Oral, Turgut, Arikan 2020: means and
-standard deviations over ten start positions in Gazebo).
+One row per mission: world, algorithm, start, seed and what results.json measured, with the
+exploration metrics of :mod:`slam_uav.eval.exploration` (T_90, T_95, coverage per metre and per
+second, replans and replan time) in the last columns. The Markdown table gives, per world and
+algorithm, the completion rate, mean ± sample standard deviation of distance (true path, m) and
+time (sim s) over the runs, coverage, collisions, stops and ATE, beside the paper's own Tables
+1 and 2 (Oral, Turgut, Arikan 2020: means and standard deviations over ten start positions in
+Gazebo), then T_95 (mean ± sd over the runs that reached 95 % coverage, and how many did),
+replans and the replan time.
 
 Rows and table text only: the files are written by :mod:`slam_uav.bench.files`.
 """
@@ -15,6 +18,8 @@ import io
 from typing import Any
 
 import numpy as np
+
+from slam_uav.eval.exploration import EXPLORATION_KEYS, exploration_of_results
 
 NAV_LABELS = {"target": "target-based", "wall": "wall following", "explore": "exploration"}
 NAV_ORDER = tuple(NAV_LABELS)
@@ -49,7 +54,9 @@ CSV_FIELDS = [
     "plan_ms_median",
     "wall_time_s",
     "real_time_factor",
+    *EXPLORATION_KEYS,
 ]
+"""The CSV columns: existing ones keep their place, new ones are appended (readers go by name)."""
 
 
 def row_of(run: dict[str, Any]) -> dict[str, Any]:
@@ -62,6 +69,7 @@ def row_of(run: dict[str, Any]) -> dict[str, Any]:
     row["map_recall"] = slam.get("map_recall")
     for key in ("safety_interventions", "min_obstacle_distance_m", "plan_ms_median"):
         row[key] = stats.get(key)
+    row.update(exploration_of_results(res))
     return row
 
 
@@ -74,15 +82,22 @@ def _mean_sd(values: list[float], digits: int = 1) -> str:
     return f"{np.mean(vals):.{digits}f} ± {np.std(vals, ddof=1):.{digits}f}"
 
 
+TABLE_NOTE = (
+    "Distance = true path length (m), time = sim s to the end of the run; mean ± sample "
+    "std over all runs of that algorithm (completed or not). Paper: Tables 1-2 of Oral et "
+    "al. (2020), mean ± std over 10 starts. T_95 = sim s until the live map first covered "
+    "95 % of the reachable free area (sampled every mission.coverage_period_s): mean ± std "
+    "over the runs that reached it, (reached/runs) after it. Replans: mean ± std over the "
+    "runs; replan ms = median over the runs of each run's median / 95th percentile replan "
+    "time; – for a planner that does not replan.\n\n"
+)
+
+
 def table_markdown(rows: list[dict[str, Any]], commit: str | None) -> str:
     """Per world: one line per algorithm, ours beside the paper's."""
     out = io.StringIO()
     out.write(f"# Navigation benchmark (commit {commit})\n\n")
-    out.write(
-        "Distance = true path length (m), time = sim s to the end of the run; mean ± sample "
-        "std over all runs of that algorithm (completed or not). Paper: Tables 1-2 of Oral et "
-        "al. (2020), mean ± std over 10 starts.\n\n"
-    )
+    out.write(TABLE_NOTE)
     if len({r["world"] for r in rows}) > 1:
         out.write(summary_markdown(rows))
     for world in sorted({r["world"] for r in rows}):
@@ -95,33 +110,12 @@ def table_markdown(rows: list[dict[str, Any]], commit: str | None) -> str:
         )
         out.write(
             "| algorithm | completed | distance m | time s | paper distance m | paper time s |"
-            " final coverage | collisions | stops | ATE m | how runs ended |\n"
-            "|---|---|---|---|---|---|---|---|---|---|---|\n"
+            " final coverage | collisions | stops | ATE m | how runs ended | T_95 s | replans |"
+            " replan ms median / p95 |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
         )
         for nav, nr in _by_algorithm(wr):
-            paper = PAPER.get((world, nav))
-            pd = (
-                f"{paper['d']:g} ± {paper['d_sd']:g}"
-                if paper
-                else "failed"
-                if world == "map2" and nav == "explore"
-                else "–"
-            )
-            pt = f"{paper['t']:g} ± {paper['t_sd']:g}" if paper else pd if pd == "failed" else "–"
-            done = sum(bool(r["completed"]) for r in nr)
-            reasons: dict[str, int] = {}
-            for r in nr:
-                reasons[str(r["reason"])] = reasons.get(str(r["reason"]), 0) + 1
-            ended = ", ".join(f"{k} {v}" for k, v in sorted(reasons.items()))
-            out.write(
-                f"| {NAV_LABELS.get(nav, nav)} | {done}/{len(nr)} | "
-                f"{_mean_sd([r['distance_m'] for r in nr])} | "
-                f"{_mean_sd([r['sim_time_s'] for r in nr])} | {pd} | {pt} | "
-                f"{_mean_sd([r['coverage'] for r in nr], 3)} | "
-                f"{sum(int(r['collisions'] or 0) for r in nr)} | "
-                f"{_mean_sd([r['stops'] for r in nr])} | "
-                f"{_mean_sd([r['ate_rmse_m'] for r in nr], 3)} | {ended} |\n"
-            )
+            out.write(_algorithm_line(world, nav, nr))
         target = [r["distance_m"] for r in wr if r["nav"] == "target"]
         wall = [r["distance_m"] for r in wr if r["nav"] == "wall"]
         if target and wall:
@@ -133,9 +127,61 @@ def table_markdown(rows: list[dict[str, Any]], commit: str | None) -> str:
     return out.getvalue()
 
 
+def _algorithm_line(world: str, nav: str, nr: list[dict[str, Any]]) -> str:
+    """The table line of one algorithm's runs ``nr`` on ``world``."""
+    paper = PAPER.get((world, nav))
+    pd = (
+        f"{paper['d']:g} ± {paper['d_sd']:g}"
+        if paper
+        else "failed"
+        if world == "map2" and nav == "explore"
+        else "–"
+    )
+    pt = f"{paper['t']:g} ± {paper['t_sd']:g}" if paper else pd if pd == "failed" else "–"
+    done = sum(bool(r["completed"]) for r in nr)
+    reasons: dict[str, int] = {}
+    for r in nr:
+        reasons[str(r["reason"])] = reasons.get(str(r["reason"]), 0) + 1
+    ended = ", ".join(f"{k} {v}" for k, v in sorted(reasons.items()))
+    return (
+        f"| {NAV_LABELS.get(nav, nav)} | {done}/{len(nr)} | "
+        f"{_mean_sd([r['distance_m'] for r in nr])} | "
+        f"{_mean_sd([r['sim_time_s'] for r in nr])} | {pd} | {pt} | "
+        f"{_mean_sd([r['coverage'] for r in nr], 3)} | "
+        f"{sum(int(r['collisions'] or 0) for r in nr)} | "
+        f"{_mean_sd([r['stops'] for r in nr])} | "
+        f"{_mean_sd([r['ate_rmse_m'] for r in nr], 3)} | {ended} | "
+        f"{_reached(nr, 't95_s')} | {_replans(nr)} | {_replan_ms(nr)} |\n"
+    )
+
+
+def _reached(rows: list[dict[str, Any]], key: str) -> str:
+    """Mean ± sd of ``key`` (a time to coverage) over the runs that reached it, and how many."""
+    times = [r.get(key) for r in rows if r.get(key) is not None]
+    text = _mean_sd(times) if times else "–"
+    return f"{text} ({len(times)}/{len(rows)})"
+
+
+def _replans(rows: list[dict[str, Any]]) -> str:
+    """Mean ± sd of the replans over the runs; – when no run reports them."""
+    counts = [r.get("replans") for r in rows if r.get("replans") is not None]
+    return _mean_sd(counts) if counts else "–"
+
+
+def _replan_ms(rows: list[dict[str, Any]]) -> str:
+    """Median over the runs of each run's median and of each run's 95th-percentile replan time."""
+    parts = []
+    for key in ("replan_ms_median", "replan_ms_p95"):
+        vals = [float(r[key]) for r in rows if r.get(key) is not None]
+        parts.append(f"{np.median(vals):.1f}" if vals else "–")
+    return "–" if parts == ["–", "–"] else " / ".join(parts)
+
+
 def _by_algorithm(rows: list[dict[str, Any]]) -> list[tuple[str, list[dict[str, Any]]]]:
-    """The rows grouped by algorithm, in the tables' order (algorithms without rows left out)."""
-    groups = [(nav, [r for r in rows if r["nav"] == nav]) for nav in NAV_ORDER]
+    """The rows grouped by algorithm, in the tables' order (algorithms without rows left out);
+    planners the paper does not have (``tsp``, ``explore_lite``, plug-ins) follow by name."""
+    others = sorted({str(r["nav"]) for r in rows} - set(NAV_ORDER))
+    groups = [(nav, [r for r in rows if r["nav"] == nav]) for nav in (*NAV_ORDER, *others)]
     return [(nav, nr) for nav, nr in groups if nr]
 
 

@@ -98,7 +98,8 @@ class TargetPlanner:
         self._last_check_t = -math.inf
         self._best_dist = math.inf
         self._best_t = 0.0
-        self.plan_ms: list[float] = []
+        self.plan_ms: list[float] = []  # one per destination selection (_select)
+        self.replan_ms: list[float] = []  # one per A* search (a replan, ``replans``)
         self._unreachable_since: float | None = None
         self.rule = ExploredRule()
         self._look = LookAround()
@@ -269,13 +270,19 @@ class TargetPlanner:
         rows, cols = pg.cell_of(target[None, :])
         if start is None or not pg.inside(rows, cols).all():
             return None
+        import time
+
         self.replans += 1
-        cells = astar(pg.flyable, start, (int(rows[0]), int(cols[0])))
-        if cells is None:
-            return None
-        pts = pg.centre_of(*np.array(cells).T)
-        pts[-1] = target
-        return _shortcut(pg, here, pts, exempt)
+        t0 = time.perf_counter()
+        try:
+            cells = astar(pg.flyable, start, (int(rows[0]), int(cols[0])))
+            if cells is None:
+                return None
+            pts = pg.centre_of(*np.array(cells).T)
+            pts[-1] = target
+            return _shortcut(pg, here, pts, exempt)
+        finally:  # a replan's cost: the A* search and the shortcut, found or not
+            self.replan_ms.append((time.perf_counter() - t0) * 1e3)
 
     def _set_goal(self, t: float, here: np.ndarray, goal: np.ndarray, path: np.ndarray) -> None:
         self.goal = np.asarray(goal, dtype=float).copy()
@@ -384,6 +391,7 @@ class TargetPlanner:
             "approaches": len(self.approaches),
             **self.rule.stats(),
             **timing_stats("plan", self.plan_ms),
+            **timing_stats("replan", self.replan_ms),
         }
 
 

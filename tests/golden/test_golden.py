@@ -44,9 +44,18 @@ MISSIONS = {
     "small_explore_s0": ("small", "explore", 0),
     "map2_tour_s0": ("map2", "tour", 0),
 }
-MACHINE_KEYS = {"version", "commit", "wall_time_s", "real_time_factor", "timing", "dataset"}
+MACHINE_KEYS = {
+    "version",
+    "commit",
+    "wall_time_s",
+    "real_time_factor",
+    "timing",
+    "dataset",
+    "replan_ms_median",
+    "replan_ms_p95",
+}
 MACHINE_SLAM_KEYS = {"isam_update_ms_median", "isam_update_ms_p95", "scan_ms_median", "scan_ms_p95"}
-MACHINE_NAV_KEYS = {"plan_ms_median", "plan_ms_p95"}
+MACHINE_NAV_KEYS = {"plan_ms_median", "plan_ms_p95", "replan_ms_median", "replan_ms_p95"}
 COMPARED_FILES = ("trajectory_gt.tum", "trajectory_est.tum")
 
 
