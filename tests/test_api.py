@@ -133,7 +133,7 @@ def test_a_run_through_the_api_is_the_cli_run(tmp_path: Path, cache: Path) -> No
 
     def method(folder: Path) -> dict:
         res = json.loads((folder / "results.json").read_text())
-        out = {k: v for k, v in res.items() if k not in MACHINE_KEYS}
+        out = {k: v for k, v in res.items() if k not in MACHINE_KEYS and "_ms_" not in k}
         for block in ("slam", "nav_stats"):  # wall-clock timings: *_ms_median, *_ms_p95
             out[block] = {k: v for k, v in out[block].items() if "_ms_" not in k}
         return out

@@ -11,6 +11,7 @@ from typing import Any
 
 from slam_uav import __version__
 from slam_uav.errors import UserError
+from slam_uav.eval.exploration import exploration_metrics
 from slam_uav.eval.slam_metrics import slam_block
 from slam_uav.eval.trajectory import path_length_m
 from slam_uav.mission.evaluation import VehicleEvaluation
@@ -74,20 +75,8 @@ def build_results(
     :meth:`~slam_uav.slam.estimator.Estimator.finish` (the end-of-run alignment and the settled
     map) before anything is measured."""
     est, planner = vehicle.estimator, vehicle.planner
-    slam, coverage = None, None
-    completed = run.scripted and reason == "tour_complete"
-    if est is not None:
-        est.finish()
-        slam, coverage = slam_block(
-            est,
-            evaluation.trajectory,
-            vehicle.sim.quad.uwb_tag_offset_m,
-            evaluation.coverage.raster,
-            run.start_xy,
-        )
-        written = evaluation.written_map_coverage(sim_time_s, vehicle)
-        if not run.scripted and written is not None:
-            completed = written >= run.coverage_complete
+    slam, coverage, completed = map_results(run, vehicle, evaluation, reason, sim_time_s)
+    distance_m = round(path_length_m(evaluation.trajectory.xyz), 4)
     label = f"planner '{run.nav}'"
     return {
         "world": run.world,
@@ -97,10 +86,11 @@ def build_results(
         "completed": completed,
         "reason": reason,
         "sim_time_s": round(sim_time_s, 6),
-        "distance_m": round(path_length_m(evaluation.trajectory.xyz), 4),
+        "distance_m": distance_m,
         "coverage": coverage,
         "collisions": evaluation.collisions.count,
         "stops": planner.stops,
+        **exploration_results(planner, evaluation, coverage, distance_m, sim_time_s, label),
         "ate_rmse_m": None if slam is None else slam["ate_fused_m"],
         "wall_time_s": round(wall_time_s, 3),
         "real_time_factor": round(sim_time_s / wall_time_s, 3) if wall_time_s > 0 else None,
@@ -118,6 +108,54 @@ def build_results(
         "version": __version__,
         "commit": git_commit(),
     }
+
+
+def map_results(
+    run: RunIdentity,
+    vehicle: Vehicle,
+    evaluation: VehicleEvaluation,
+    reason: str,
+    sim_time_s: float,
+) -> tuple[dict[str, Any] | None, float | None, bool]:
+    """The ``slam`` block, the written map's coverage and the ``completed`` verdict (after the
+    estimator finished; the written map's coverage may add a last sample to the series)."""
+    est = vehicle.estimator
+    slam, coverage = None, None
+    completed = run.scripted and reason == "tour_complete"
+    if est is not None:
+        est.finish()
+        slam, coverage = slam_block(
+            est,
+            evaluation.trajectory,
+            vehicle.sim.quad.uwb_tag_offset_m,
+            evaluation.coverage.raster,
+            run.start_xy,
+        )
+        written = evaluation.written_map_coverage(sim_time_s, vehicle)
+        if not run.scripted and written is not None:
+            completed = written >= run.coverage_complete
+    return slam, coverage, completed
+
+
+def exploration_results(
+    planner: Planner,
+    evaluation: VehicleEvaluation,
+    coverage: float | None,
+    distance_m: float,
+    sim_time_s: float,
+    label: str = "planner",
+) -> dict[str, Any]:
+    """``t90_s``, ``t95_s``, ``coverage_per_m``, ``coverage_per_s``, ``replans``,
+    ``replan_ms_median``, ``replan_ms_p95`` (:mod:`slam_uav.eval.exploration`): from the
+    coverage series (complete once :func:`map_results` ran), the written map's coverage and the
+    planner's :meth:`Planner.stats` (None where it reports no replans)."""
+    return exploration_metrics(
+        evaluation.coverage.series,
+        coverage,
+        distance_m,
+        round(sim_time_s, 6),
+        registry.check_stats(planner.stats(), label),
+    )
 
 
 def flight_results(vehicle: Vehicle) -> dict[str, Any]:

@@ -12,7 +12,7 @@ from slam_uav.bench.spec import RunSpec
 from slam_uav.bench.store import ResultStore
 from slam_uav.bench.sweep import run_sweep
 
-TIMING = ("wall_time_s", "real_time_factor")
+TIMING = ("wall_time_s", "real_time_factor", "replan_ms_median", "replan_ms_p95")
 SPECS = [
     RunSpec("nav", "small", nav, 0, 0, ("mission.max_time_s=12",)) for nav in ("target", "wall")
 ]

@@ -61,7 +61,8 @@ def test_same_seed_same_results():
     a = run("target", 3).results
     b = run("target", 3).results
     for r in (a, b):
-        for key in ("wall_time_s", "real_time_factor", "slam", "nav_stats"):
+        wall_clock = ("wall_time_s", "real_time_factor", "replan_ms_median", "replan_ms_p95")
+        for key in (*wall_clock, "slam", "nav_stats"):
             r.pop(key)
     assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
 

@@ -59,7 +59,7 @@ def fly(nav: str, out: Path, site: Path | None = None, cwd: Path = ROOT) -> dict
 
 def method_results(r: dict) -> dict:
     drop = {"wall_time_s", "real_time_factor", "commit", "timing", "nav"}
-    out = {k: v for k, v in r.items() if k not in drop}
+    out = {k: v for k, v in r.items() if k not in drop and "_ms_" not in k}
     for block in ("slam", "nav_stats"):
         out[block] = {k: v for k, v in (r[block] or {}).items() if "_ms_" not in k}
     return out

@@ -104,7 +104,11 @@ def test_same_seed_same_run_other_seed_other_run(tmp_path: Path):
 
     def stable(r: dict) -> dict:
         """Everything but wall-clock timings."""
-        out = {k: v for k, v in r.items() if k not in {"wall_time_s", "real_time_factor"}}
+        out = {
+            k: v
+            for k, v in r.items()
+            if k not in {"wall_time_s", "real_time_factor"} and "_ms_" not in k
+        }
         out["slam"] = {k: v for k, v in r["slam"].items() if "_ms_" not in k}
         if r.get("nav_stats"):
             out["nav_stats"] = {k: v for k, v in r["nav_stats"].items() if "_ms_" not in k}
