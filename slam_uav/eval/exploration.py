@@ -8,7 +8,10 @@ Pure functions of what a run measured (numbers in, numbers out; no files):
   ``mission.coverage_period_s`` (:mod:`slam_uav.mission.evaluation`), so the times have that
   resolution (a level crossed between two samples counts at the later one). Where the live map
   reached ``mission.coverage_complete`` the evaluator settled it and re-measured the same
-  moment; the series holds the settled value, and so do these times.
+  moment; the series holds the settled value, and so do these times. The series starts at the
+  first measurement after the estimator initialised (``slam.initialised_at_s``): before that
+  there is no map in the world frame, so a small world may reach both levels at its first
+  sample and T_90 = T_95.
 * ``coverage_per_m`` — the final coverage (of the map the run writes, results.json's
   ``coverage``) per metre of true path (``distance_m``); ``coverage_per_s`` — the same per sim
   second (``sim_time_s``). ``None`` when the coverage is unknown (no estimator, a map never
