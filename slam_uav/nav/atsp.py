@@ -1,0 +1,105 @@
+"""The open asymmetric TSP of the frontier tour: from the vehicle (node 0) through every node.
+
+An open path is a closed ATSP tour whose return legs cost nothing: ``cost[i, 0] = 0`` for
+every ``i``. Unreachable pairs (``inf``) get a large finite cost (``UNREACHABLE_S``).
+
+Solver: LKH-3 through ``elkai`` (its ``ATSP`` problem type; LKH's default seed, so the same
+matrix gives the same tour). Measured against OR-Tools routing (``ortools`` 9.15,
+PATH_CHEAPEST_ARC + guided local search, 1 s limit... and without local search) on random
+asymmetric instances of 5 / 15 / 40 clusters (``benchmarks/tsp_solvers.py``; the numbers are
+in the issue's report): elkai solves each in milliseconds and its tours are at least as short
+as OR-Tools' first solution, while OR-Tools' guided local search needs its whole time limit
+to match them; elkai is also a single small wheel (no protobuf / pandas). So elkai.
+Instances of 1-2 nodes are solved directly; up to ``BRUTE_FORCE_MAX`` nodes exactly
+(permutations), where LKH's answer is also optimal in practice and the tests compare both.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+UNREACHABLE_S = 1.0e5
+"""Cost (s) of an unreachable pair: far above any real travel time."""
+SCALE = 1000.0
+"""LKH works on integers: costs are rounded to this many units per second (ms)."""
+BRUTE_FORCE_MAX = 7
+
+
+def open_cost_matrix(cost: np.ndarray) -> np.ndarray:
+    """The closed-tour matrix of the open path problem: finite, return legs free."""
+    c = np.where(np.isfinite(cost), cost, UNREACHABLE_S).astype(float)
+    c[:, 0] = 0.0
+    np.fill_diagonal(c, 0.0)
+    return c
+
+
+def path_cost(cost: np.ndarray, order: list[int]) -> float:
+    """Cost of the open path ``order`` (starting at node 0)."""
+    return float(sum(cost[a, b] for a, b in zip(order[:-1], order[1:], strict=True)))
+
+
+def solve_brute_force(cost: np.ndarray) -> list[int]:
+    """The optimal open path from node 0 by enumeration (small instances only)."""
+    n = len(cost)
+    best, best_order = np.inf, list(range(n))
+    for perm in itertools.permutations(range(1, n)):
+        order = [0, *perm]
+        c = path_cost(cost, order)
+        if c < best - 1e-12:
+            best, best_order = c, order
+    return best_order
+
+
+def solve_lkh(cost: np.ndarray, runs: int = 4) -> list[int]:
+    """Open path from node 0 through all nodes, by LKH-3 (elkai) on the ATSP matrix."""
+    import elkai
+
+    n = len(cost)
+    c = open_cost_matrix(cost)
+    if n <= 2:
+        return list(range(n))
+    ints = np.rint(c * SCALE).astype(np.int64).tolist()
+    tour = elkai.DistanceMatrix(ints).solve_tsp(runs=runs)[:-1]
+    k = tour.index(0)
+    return tour[k:] + tour[:k]
+
+
+def solve_open_atsp(cost: np.ndarray, runs: int = 4) -> list[int]:
+    """The tour order (node 0 first) for ``cost`` (N, N), s; see the module docstring."""
+    c = open_cost_matrix(cost)
+    if len(c) <= 2:
+        return list(range(len(c)))
+    if len(c) <= 5:
+        return solve_brute_force(c)  # 24 permutations at most: exact and faster than LKH
+    return solve_lkh(cost, runs)
+
+
+def solve_ortools(cost: np.ndarray, time_limit_s: float = 0.0) -> list[int]:
+    """The same open path by OR-Tools routing (for the solver comparison only): cheapest-arc
+    first solution, improved by guided local search when ``time_limit_s`` > 0."""
+    from ortools.constraint_solver import pywrapcp, routing_enums_pb2
+
+    c = np.rint(open_cost_matrix(cost) * SCALE).astype(np.int64)
+    n = len(c)
+    manager = pywrapcp.RoutingIndexManager(n, 1, 0)
+    routing = pywrapcp.RoutingModel(manager)
+
+    def arc(i: int, j: int) -> int:
+        return int(c[manager.IndexToNode(i), manager.IndexToNode(j)])
+
+    routing.SetArcCostEvaluatorOfAllVehicles(routing.RegisterTransitCallback(arc))
+    params = pywrapcp.DefaultRoutingSearchParameters()
+    params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
+    if time_limit_s > 0:
+        params.local_search_metaheuristic = (
+            routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
+        )
+        params.time_limit.FromMilliseconds(int(time_limit_s * 1000))
+    sol = routing.SolveWithParameters(params)
+    order, i = [], routing.Start(0)
+    while not routing.IsEnd(i):
+        order.append(manager.IndexToNode(i))
+        i = sol.Value(routing.NextVar(i))
+    return order
