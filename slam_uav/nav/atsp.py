@@ -20,10 +20,12 @@ import itertools
 
 import numpy as np
 
-UNREACHABLE_S = 1.0e5
+UNREACHABLE_S = 1.0e4
 """Cost (s) of an unreachable pair: far above any real travel time."""
-SCALE = 1000.0
-"""LKH works on integers: costs are rounded to this many units per second (ms)."""
+SCALE = 100.0
+"""LKH works on integers: costs are rounded to this many units per second (10 ms). LKH
+multiplies them by its PRECISION (100) in 32-bit ints: ``UNREACHABLE_S * SCALE * 100`` must
+stay below 2**31 (larger values trip its assertion ``Gain % Precision == 0``)."""
 BRUTE_FORCE_MAX = 7
 
 

@@ -5,7 +5,8 @@ full circle except the 90-degree blind sector behind it (bearings within 135 deg
 ``yaw``). A ray is sampled every ``step`` (half a lattice cell) out to ``range_m``; it stops
 at the first occupied cell (that cell is seen, nothing behind it); cells outside the lattice
 are unknown (the planning lattice stops two cells beyond the observed map). The gain is the
-number of **distinct** unknown cells the rays within the field of view pass through.
+number of **distinct** unknown cells the rays within the field of view pass through (counted
+on a per-viewpoint bitmap of the window the range covers).
 
 :func:`ray_cells` casts all rays of all viewpoints at once (numpy arrays of shape
 (viewpoints, rays, samples), no per-ray Python loop); :func:`best_yaw_gain` picks, per
@@ -18,6 +19,7 @@ the way; see :class:`slam_uav.nav.tsp.TspConfig`).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -27,35 +29,50 @@ from slam_uav.nav.planning_grid import PlanningGrid
 FOV_HALF_RAD = math.radians(135.0)
 
 
-def ray_cells(
-    pg: PlanningGrid, points_xy: np.ndarray, n_rays: int, range_m: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Per viewpoint, ray and sample: the flat index of an unknown lattice cell the sample
-    sees (``-1`` if the sample is not unknown or lies behind an occupied cell) and the
-    rays' bearings (n_rays,). Cells outside the lattice get indices past the lattice's own
-    (a padded index space, so each is counted once)."""
-    pts = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+@functools.lru_cache(maxsize=8)
+def ray_template(res_m: float, n_rays: int, range_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """Cell offsets ``(drow, dcol)`` (n_rays, samples) of the ray samples cast from a cell's
+    centre (the same for every cell: viewpoints are cell centres)."""
     bearings = np.arange(n_rays) * (2.0 * math.pi / n_rays)
-    step = 0.5 * pg.resolution_m
+    step = 0.5 * res_m
     dists = np.arange(1, int(math.ceil(range_m / step)) + 1) * step
     dx = np.cos(bearings)[:, None] * dists[None, :]
     dy = np.sin(bearings)[:, None] * dists[None, :]
-    x = pts[:, 0, None, None] + dx[None]
-    y = pts[:, 1, None, None] + dy[None]
-    res = pg.resolution_m
-    cols = np.floor((x - pg.origin_xy_m[0]) / res).astype(np.int64)
-    rows = np.floor((y - pg.origin_xy_m[1]) / res).astype(np.int64)
-    n_rows, n_cols = pg.shape
-    inside = (rows >= 0) & (rows < n_rows) & (cols >= 0) & (cols < n_cols)
-    rc, cc = np.clip(rows, 0, n_rows - 1), np.clip(cols, 0, n_cols - 1)
-    occ = pg.occupied[rc, cc] & inside
-    unk = pg.unknown[rc, cc] | ~inside
+    dcol = np.floor(0.5 + dx / res_m).astype(np.int64)
+    drow = np.floor(0.5 + dy / res_m).astype(np.int64)
+    return drow, dcol
+
+
+def ray_cells(
+    pg: PlanningGrid, points_xy: np.ndarray, n_rays: int, range_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per viewpoint, ray and sample: the index of the unknown lattice cell the sample sees,
+    in a window of side ``2 * reach + 1`` cells centred on the viewpoint's own cell (``-1``
+    if the sample is not unknown or lies behind an occupied cell); and the rays' bearings
+    (n_rays,). Rays start at the centre of the viewpoint's cell; cells outside the lattice
+    are unknown."""
+    pts = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+    bearings = np.arange(n_rays) * (2.0 * math.pi / n_rays)
+    drow, dcol = ray_template(pg.resolution_m, n_rays, range_m)
+    reach = window_reach(pg, range_m)
+    # one int8 code per padded cell (2 occupied, 1 free, 0 unknown): one flat gather
+    code = np.pad(pg.occupied.astype(np.int8) * 2 + pg.free, reach).ravel()
+    width = pg.shape[1] + 2 * reach
+    vr, vc = pg.cell_of(pts)
+    vr, vc = np.clip(vr, 0, pg.shape[0] - 1), np.clip(vc, 0, pg.shape[1] - 1)
+    base = (vr + reach) * width + (vc + reach)
+    samples = code[base[:, None, None] + (drow * width + dcol)[None]]
+    occ, unk = samples == 2, samples == 0
     # blocked: an occupied sample earlier on the ray (the occupied sample itself is seen)
-    hit = np.cumsum(occ, axis=2)
-    blocked = (hit - occ) > 0
-    pad = int(math.ceil(range_m / res)) + 1
-    flat = (rows + pad) * (n_cols + 2 * pad) + (cols + pad)
-    return np.where(unk & ~blocked, flat, -1), bearings
+    blocked = (np.cumsum(occ, axis=2) - occ) > 0
+    side = 2 * reach + 1
+    local = (drow + reach) * side + (dcol + reach)
+    return np.where(unk & ~blocked, local[None], -1), bearings
+
+
+def window_reach(pg: PlanningGrid, range_m: float) -> int:
+    """Half-side (cells) of the window that holds every cell a ray of ``range_m`` reaches."""
+    return int(math.ceil(range_m / pg.resolution_m)) + 1
 
 
 def in_view(bearings: np.ndarray, yaw: float) -> np.ndarray:
@@ -64,16 +81,15 @@ def in_view(bearings: np.ndarray, yaw: float) -> np.ndarray:
     return np.abs(d) <= FOV_HALF_RAD + 1e-9
 
 
-def distinct_count(cells: np.ndarray) -> np.ndarray:
-    """Per viewpoint (first axis) the number of distinct non-negative entries of ``cells``."""
+def distinct_count(cells: np.ndarray, reach: int) -> np.ndarray:
+    """Per viewpoint (first axis) the number of distinct non-negative entries of ``cells``
+    (window indices below ``(2 * reach + 1) ** 2``): a bitmap per viewpoint."""
     n = cells.shape[0]
     flat = cells.reshape(n, -1)
+    seen = np.zeros((n, (2 * reach + 1) ** 2 + 1), dtype=bool)
     vp = np.broadcast_to(np.arange(n)[:, None], flat.shape)
-    ok = flat >= 0
-    if not ok.any():
-        return np.zeros(n, dtype=np.int64)
-    key = np.unique(np.column_stack((vp[ok], flat[ok])), axis=0)
-    return np.bincount(key[:, 0], minlength=n)
+    seen[vp, np.where(flat >= 0, flat, -1)] = True  # -1: the spare last column
+    return seen[:, :-1].sum(axis=1)
 
 
 def best_yaw_gain(
@@ -96,7 +112,7 @@ def best_yaw_gain(
     # rays seen with heading bearings[k]: window shifted by k
     idx = (np.arange(n_rays)[None, :] - k[:, None]) % n_rays
     seen = window[idx] > 0
-    gains = distinct_count(np.where(seen[:, :, None], cells, -1))
+    gains = distinct_count(np.where(seen[:, :, None], cells, -1), window_reach(pg, range_m))
     return yaws, gains
 
 
@@ -104,4 +120,5 @@ def gain_at(pg: PlanningGrid, point_xy: np.ndarray, yaw: float, n_rays: int, ran
     """The gain of one viewpoint with a given heading."""
     cells, bearings = ray_cells(pg, np.asarray(point_xy, float)[None, :2], n_rays, range_m)
     seen = in_view(bearings, yaw)
-    return int(distinct_count(np.where(seen[None, :, None], cells, -1))[0])
+    reach = window_reach(pg, range_m)
+    return int(distinct_count(np.where(seen[None, :, None], cells, -1), reach)[0])

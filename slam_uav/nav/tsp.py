@@ -76,7 +76,7 @@ class TspConfig(TargetConfig):
         description="gain ray-casts stop at min(this, lidar_range_m): the cost grows with "
         "the range, and most of what lies farther is seen again on the way",
     )
-    gain_rays: int = Field(120, ge=8, le=1080, description="rays over 360 deg (3 deg apart)")
+    gain_rays: int = Field(90, ge=8, le=1080, description="rays over 360 deg (4 deg apart)")
     min_gain_cells: int = Field(
         15, ge=1, le=100000, description="a cluster whose best viewpoint sees fewer is done"
     )

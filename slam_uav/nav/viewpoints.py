@@ -22,7 +22,7 @@ from slam_uav.nav.info_gain import best_yaw_gain
 from slam_uav.nav.planning_grid import PlanningGrid
 
 VIEW_RADII_M = (0.7, 1.4, 2.2)
-VIEW_ANGLES = 12
+VIEW_ANGLES = 8
 
 
 @dataclass(frozen=True)

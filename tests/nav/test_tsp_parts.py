@@ -1,0 +1,169 @@
+"""The tsp planner's parts: incremental clusters = from-scratch, gain = brute-force ray count,
+the ATSP solver = brute-force optimum, Dijkstra path lengths = A*'s."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from slam_uav.nav.astar import astar, path_length_cells
+from slam_uav.nav.atsp import (
+    open_cost_matrix,
+    path_cost,
+    solve_brute_force,
+    solve_lkh,
+    solve_open_atsp,
+)
+from slam_uav.nav.clusters import FrontierClusters, LatticeState, extract_clusters
+from slam_uav.nav.cost_matrix import path_lengths
+from slam_uav.nav.info_gain import FOV_HALF_RAD, best_yaw_gain, gain_at
+
+
+class FakeLattice:
+    """What the parts read of a PlanningGrid: masks, origin, resolution, cell helpers."""
+
+    def __init__(self, state: np.ndarray, origin=(0.0, 0.0), res=0.1, clearance=0.0):
+        self.occupied = state == 2
+        self.free = state == 1
+        self.unknown = state == 0
+        self.flyable = self.free.copy()
+        self.origin_xy_m = origin
+        self.resolution_m = res
+        self.required_clearance_m = clearance
+
+    @property
+    def shape(self):
+        return self.occupied.shape
+
+    def cell_of(self, xy):
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        cols = np.floor((xy[:, 0] - self.origin_xy_m[0]) / self.resolution_m).astype(np.int64)
+        rows = np.floor((xy[:, 1] - self.origin_xy_m[1]) / self.resolution_m).astype(np.int64)
+        return rows, cols
+
+    def centre_of(self, rows, cols):
+        res = self.resolution_m
+        rows, cols = np.asarray(rows, float), np.asarray(cols, float)
+        return np.column_stack(
+            (self.origin_xy_m[0] + (cols + 0.5) * res, self.origin_xy_m[1] + (rows + 0.5) * res)
+        )
+
+    def inside(self, rows, cols):
+        return (rows >= 0) & (rows < self.shape[0]) & (cols >= 0) & (cols < self.shape[1])
+
+
+def random_state(rng, shape) -> np.ndarray:
+    """Blobs of free space with walls, in unknown surroundings."""
+    noise = ndimage.gaussian_filter(rng.random(shape), 2.0)
+    state = np.zeros(shape, dtype=np.int8)
+    state[noise > np.quantile(noise, 0.35)] = 1
+    state[(rng.random(shape) < 0.05) & (state == 1)] = 2
+    return state
+
+
+def as_sets(clusters):
+    return sorted(tuple(map(tuple, c.tolist())) for c in clusters)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_incremental_clusters_equal_from_scratch(seed):
+    rng = np.random.default_rng(seed)
+    fc = FrontierClusters(min_cells=4, max_extent_m=1.5)
+    state = random_state(rng, (60, 70))
+    offset = np.array([0, 0])
+    for _ in range(8):
+        # a change: a random rectangle re-drawn; sometimes the window grows / shifts
+        r, c = rng.integers(0, 50, size=2)
+        h, w = rng.integers(3, 15, size=2)
+        state[r : r + h, c : c + w] = random_state(rng, state[r : r + h, c : c + w].shape)
+        if rng.random() < 0.5:
+            grow = rng.integers(0, 4, size=4)
+            state = np.pad(state, ((grow[0], grow[1]), (grow[2], grow[3])))
+            offset = offset - grow[[0, 2]]
+        origin = (float(offset[1]) * 0.1, float(offset[0]) * 0.1)
+        lat = FakeLattice(state, origin)
+        got = fc.update(lat)
+        want = extract_clusters(LatticeState.of(lat, fc.ref_xy), 4, 0.1, 1.5)
+        assert as_sets(got) == as_sets(want)
+    assert fc.full_updates == 1
+
+
+def brute_gain(lat: FakeLattice, xy, yaw, n_rays, range_m) -> int:
+    """Ray by ray, sample by sample (Python loops): samples every half cell from the centre of
+    the viewpoint's cell, each in the cell it falls in (a sample on a cell edge, to rounding,
+    counts for the cell beyond it), the ray stopped behind the first occupied cell."""
+    seen = set()
+    res = lat.resolution_m
+    r0, c0 = (int(v[0]) for v in lat.cell_of(np.asarray(xy)[None, :]))
+    for k in range(n_rays):
+        b = k * (2.0 * math.pi / n_rays)
+        d = (b - yaw + math.pi) % (2 * math.pi) - math.pi
+        if abs(d) > FOV_HALF_RAD + 1e-9:
+            continue
+        for i in range(1, int(math.ceil(range_m / (0.5 * res))) + 1):
+            s = i * (0.5 * res)
+            c = c0 + math.floor(0.5 + np.cos(b) * s / res)
+            r = r0 + math.floor(0.5 + np.sin(b) * s / res)
+            inside = 0 <= r < lat.shape[0] and 0 <= c < lat.shape[1]
+            if inside and lat.occupied[r, c]:
+                break
+            if not inside or lat.unknown[r, c]:
+                seen.add((r, c))
+    return len(seen)
+
+
+def hand_made() -> FakeLattice:
+    state = np.ones((40, 50), dtype=np.int8)
+    state[:, 30:] = 0  # unknown to the east
+    state[10:12, 5:25] = 2  # a wall
+    state[25:35, 20] = 2
+    state[18:22, 29:31] = 2  # a pillar at the frontier
+    return FakeLattice(state, origin=(-1.0, 2.0))
+
+
+@pytest.mark.parametrize("cell", [(20, 15), (5, 28), (30, 10)])
+@pytest.mark.parametrize("yaw", [0.0, 1.3, -2.5])
+def test_gain_equals_brute_force(cell, yaw):
+    lat = hand_made()
+    xy = lat.centre_of([cell[0]], [cell[1]])[0]
+    assert gain_at(lat, xy, yaw, 72, 2.5) == brute_gain(lat, xy, yaw, 72, 2.5)
+
+
+def test_best_yaw_points_the_blind_sector_away_from_the_unknown():
+    lat = hand_made()
+    xy = lat.centre_of([20, 5], [15, 28])
+    yaws, gains = best_yaw_gain(lat, xy, 72, 2.5)
+    for p, y, g in zip(xy, yaws, gains, strict=True):
+        assert g == brute_gain(lat, p, y, 72, 2.5)
+        assert g == max(brute_gain(lat, p, k * math.pi / 8, 72, 2.5) for k in range(16))
+    assert abs(math.remainder(yaws[1], 2 * math.pi)) <= math.pi / 2  # facing east
+
+
+@pytest.mark.parametrize("n", [3, 4, 6, 7])
+@pytest.mark.parametrize("seed", range(4))
+def test_atsp_solver_finds_the_brute_force_optimum(n, seed):
+    rng = np.random.default_rng(seed)
+    cost = rng.uniform(1.0, 20.0, size=(n, n))
+    cost[rng.random((n, n)) < 0.1] = np.inf  # some unreachable pairs
+    best = path_cost(open_cost_matrix(cost), solve_brute_force(open_cost_matrix(cost)))
+    for order in (solve_lkh(cost), solve_open_atsp(cost)):
+        assert order[0] == 0 and sorted(order) == list(range(n))
+        assert path_cost(open_cost_matrix(cost), order) == pytest.approx(best, abs=2e-2)
+
+
+def test_dijkstra_lengths_equal_astar():
+    rng = np.random.default_rng(1)
+    state = random_state(rng, (40, 40))
+    lat = FakeLattice(state, res=0.1)
+    rows, cols = np.nonzero(lat.flyable)
+    pick = rng.choice(len(rows), size=6, replace=False)
+    cells = list(zip(rows[pick].tolist(), cols[pick].tolist(), strict=True))
+    lengths = path_lengths(lat, lat.centre_of(rows[pick], cols[pick]), cells[0])
+    for i in range(6):
+        for j in range(6):
+            path = astar(lat.flyable, cells[i], cells[j])
+            want = np.inf if path is None else path_length_cells(path) * 0.1
+            assert lengths[i, j] == pytest.approx(want)
