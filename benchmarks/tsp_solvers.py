@@ -23,8 +23,8 @@ def instance(n: int, seed: int) -> np.ndarray:
 
 def main() -> None:
     solvers = {
-        "elkai runs=1": lambda c: solve_lkh(c, 1),
-        "elkai runs=4": lambda c: solve_lkh(c, 4),
+        "elkai (as used)": lambda c: solve_lkh(c),
+        "elkai runs=4 x 1000": lambda c: solve_lkh(c, 4, 1000),
         "ortools first": lambda c: solve_ortools(c, 0.0),
         "ortools gls 0.2s": lambda c: solve_ortools(c, 0.2),
     }
