@@ -57,23 +57,46 @@ def _shifted(mask: np.ndarray, r: int, c: int, dr: int, dc: int) -> np.ndarray:
     return mask[r0 : r0 + n_rows - abs(dr), c0 : c0 + n_cols - abs(dc)]
 
 
-def path_lengths(pg: PlanningGrid, nodes_xy: np.ndarray, start_cell: tuple[int, int]) -> np.ndarray:
+def coarse_flyable(flyable: np.ndarray, factor: int) -> np.ndarray:
+    """``flyable`` pooled by ``factor``: a coarse cell is flyable when all its cells are (the
+    lattice edge padded with blocked cells)."""
+    if factor <= 1:
+        return flyable
+    pr, pc = (-flyable.shape[0]) % factor, (-flyable.shape[1]) % factor
+    m = np.pad(flyable, ((0, pr), (0, pc)), constant_values=False)
+    r, c = m.shape
+    return m.reshape(r // factor, factor, c // factor, factor).all(axis=(1, 3))
+
+
+def path_lengths(
+    pg: PlanningGrid, nodes_xy: np.ndarray, start_cell: tuple[int, int], factor: int = 1
+) -> np.ndarray:
     """Shortest lattice path lengths (m) between all ``nodes_xy`` (N, 2); node 0 is the
-    vehicle, placed at ``start_cell`` (its nearest flyable cell). ``inf`` if unreachable."""
-    graph, node = lattice_graph(pg.flyable)
+    vehicle, placed at ``start_cell`` (its nearest flyable cell). ``inf`` if unreachable.
+    With ``factor`` > 1 on the lattice pooled by it (``factor``-times fewer nodes per side;
+    a node falls in the coarse cell of its cell, or a flyable 8-neighbour of it)."""
+    fly = coarse_flyable(pg.flyable, factor)
+    graph, node = lattice_graph(fly)
     rows, cols = pg.cell_of(nodes_xy)
     rows[0], cols[0] = start_cell
-    inside = pg.inside(rows, cols)
-    idx = np.full(len(nodes_xy), -1, dtype=np.int64)
-    idx[inside] = node[rows[inside], cols[inside]]
+    rows, cols = rows // factor, cols // factor
+    idx = np.array([_node_near(node, r, c) for r, c in zip(rows, cols, strict=True)])
     out = np.full((len(nodes_xy), len(nodes_xy)), np.inf)
     ok = idx >= 0
     if ok.sum() == 0:
         return out
     dist = dijkstra(graph, directed=False, indices=idx[ok])
-    sub = dist[:, idx[ok]] * pg.resolution_m
-    out[np.ix_(ok, ok)] = sub
+    out[np.ix_(ok, ok)] = dist[:, idx[ok]] * (pg.resolution_m * factor)
     return out
+
+
+def _node_near(node: np.ndarray, r: int, c: int) -> int:
+    """The graph node of cell ``(r, c)``, else of its first flyable 8-neighbour, else -1."""
+    for dr, dc in ((0, 0), (0, 1), (1, 0), (0, -1), (-1, 0), (1, 1), (1, -1), (-1, 1), (-1, -1)):
+        rr, cc = r + dr, c + dc
+        if 0 <= rr < node.shape[0] and 0 <= cc < node.shape[1] and node[rr, cc] >= 0:
+            return int(node[rr, cc])
+    return -1
 
 
 def travel_costs(

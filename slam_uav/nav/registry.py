@@ -1,6 +1,6 @@
 """Planners by name: the built-ins, the entry-point group ``slam_uav.planners``, import paths.
 
-``--nav NAME`` names a built-in (``explore``, ``target``, ``tsp``, ``wall``) or a planner that an
+``--nav NAME`` names a built-in (``explore``, ``target``, ``wall``, ``tsp``) or a planner that an
 installed distribution registers in the entry-point group ``slam_uav.planners``
 (``NAME = "package.module:ClassName"``; ``pip install`` a package with one and it is there);
 ``--nav package.module:ClassName`` loads a class from an import path (the current directory
@@ -43,8 +43,8 @@ ENTRY_POINT_GROUP = "slam_uav.planners"
 BUILTINS = {
     "explore": "slam_uav.nav.explore:ExplorePlanner",
     "target": "slam_uav.nav.target:TargetPlanner",
-    "tsp": "slam_uav.nav.tsp:TspPlanner",
     "wall": "slam_uav.nav.wall_follow:WallFollower",
+    "tsp": "slam_uav.nav.tsp:TspPlanner",
 }
 RESERVED = ("tour", *NavConfig.model_fields)  # names a plugin cannot take
 METHODS = ("step", "reframe", "visuals", "stats")

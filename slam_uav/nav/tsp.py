@@ -76,9 +76,16 @@ class TspConfig(TargetConfig):
         description="gain ray-casts stop at min(this, lidar_range_m): the cost grows with "
         "the range, and most of what lies farther is seen again on the way",
     )
-    gain_rays: int = Field(90, ge=8, le=1080, description="rays over 360 deg (4 deg apart)")
+    gain_rays: int = Field(72, ge=8, le=1080, description="rays over 360 deg (5 deg apart)")
     min_gain_cells: int = Field(
-        15, ge=1, le=100000, description="a cluster whose best viewpoint sees fewer is done"
+        60,
+        ge=1,
+        le=100000,
+        description="a cluster whose best viewpoint sees fewer lattice cells (0.6 m2 at 0.1 m) "
+        "is done: the coverage rule needs 95 % of the floor, not every corner",
+    )
+    cost_lattice_factor: int = Field(
+        2, ge=1, le=8, description="the cost matrix's Dijkstra runs on the lattice pooled by this"
     )
     viewpoints_per_cluster: int = Field(4, ge=1, le=50)
     max_cluster_extent_m: float = Field(
@@ -89,7 +96,7 @@ class TspConfig(TargetConfig):
         0.15, ge=0.0, le=1.0, description="a new first goal must save this fraction of time"
     )
     clearance_speed_gain: float = Field(
-        1.5, gt=0.0, le=20.0, description="speed cap per m of clearance beyond the required"
+        3.0, gt=0.0, le=20.0, description="speed cap per m of clearance beyond the required"
     )
     decel_mps2: float = Field(0.6, gt=0.0, le=10.0, description="stop within the known-free run")
 
@@ -205,7 +212,7 @@ class TspPlanner(TargetPlanner):
         start = pg.nearest_flyable(here, pg.required_clearance_m + pg.resolution_m)
         if start is None:
             start = tuple(int(v[0]) for v in pg.cell_of(here[None, :]))
-        lengths = path_lengths(pg, nodes, start)
+        lengths = path_lengths(pg, nodes, start, cfg.cost_lattice_factor)
         cost = travel_costs(lengths, yaws, cfg.max_speed_mps, cfg.max_yaw_rate_rps)
         order = solve_open_atsp(cost)
         self.tour_solves += 1

@@ -21,7 +21,7 @@ import numpy as np
 from slam_uav.nav.info_gain import best_yaw_gain
 from slam_uav.nav.planning_grid import PlanningGrid
 
-VIEW_RADII_M = (0.7, 1.4, 2.2)
+VIEW_RADII_M = (0.8, 1.8)
 VIEW_ANGLES = 8
 
 
