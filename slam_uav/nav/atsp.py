@@ -3,13 +3,25 @@
 An open path is a closed ATSP tour whose return legs cost nothing: ``cost[i, 0] = 0`` for
 every ``i``. Unreachable pairs (``inf``) get a large finite cost (``UNREACHABLE_S``).
 
-Solver: LKH-3 through ``elkai`` (its ``ATSP`` problem type; LKH's default seed, so the same
-matrix gives the same tour). Measured against OR-Tools routing (``ortools`` 9.15,
-PATH_CHEAPEST_ARC + guided local search, 1 s limit... and without local search) on random
-asymmetric instances of 5 / 15 / 40 clusters (``benchmarks/tsp_solvers.py``; the numbers are
-in the issue's report): elkai solves each in milliseconds and its tours are at least as short
-as OR-Tools' first solution, while OR-Tools' guided local search needs its whole time limit
-to match them; elkai is also a single small wheel (no protobuf / pandas). So elkai.
+Solver: LKH-3 through ``elkai`` (its ATSP problem type; LKH's default seed, so the same
+matrix gives the same tour), chosen over OR-Tools routing (``ortools`` 9.15) on random
+asymmetric instances like the tour's (``benchmarks/tsp_solvers.py``, 5 instances each, median
+solve time / mean open-tour cost, on a loaded 2-core machine):
+
+============  =====================  =====================  ======================
+clusters      elkai (as used here)   OR-Tools first sol.    OR-Tools GLS, 0.2 s
+============  =====================  =====================  ======================
+5             3 ms / 70.99 s         13 ms / 70.99 s        202 ms / 70.99 s
+15            10 ms / 123.34 s       39 ms / 125.85 s       206 ms / 124.53 s
+40            68 ms / 188.24 s       314 ms / 197.19 s      205 ms / 197.94 s
+============  =====================  =====================  ======================
+
+elkai is faster and its tours shorter (4-5 % at 40 clusters; LKH's full default effort,
+``runs=4, trials=1000``, finds 188.21 s in 4.4 s: the shortened search loses nothing that
+matters); OR-Tools' Python arc callback dominates its time, and its guided local search needs
+its whole time limit without catching up. elkai is also one small wheel (OR-Tools pulls in
+protobuf and pandas). Neither takes an initial tour through these bindings, so the warm start
+is the planner's: it keeps its current goal first unless the new tour is cheaper by a margin.
 Instances of 1-2 nodes are solved directly; up to ``BRUTE_FORCE_MAX`` nodes exactly
 (permutations), where LKH's answer is also optimal in practice and the tests compare both.
 """
