@@ -23,6 +23,7 @@ import functools
 import math
 
 import numpy as np
+from scipy import ndimage
 
 from slam_uav.nav.planning_grid import PlanningGrid
 
@@ -44,19 +45,26 @@ def ray_template(res_m: float, n_rays: int, range_m: float) -> tuple[np.ndarray,
 
 
 def ray_cells(
-    pg: PlanningGrid, points_xy: np.ndarray, n_rays: int, range_m: float
+    pg: PlanningGrid,
+    points_xy: np.ndarray,
+    n_rays: int,
+    range_m: float,
+    ignore: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per viewpoint, ray and sample: the index of the unknown lattice cell the sample sees,
     in a window of side ``2 * reach + 1`` cells centred on the viewpoint's own cell (``-1``
     if the sample is not unknown or lies behind an occupied cell); and the rays' bearings
     (n_rays,). Rays start at the centre of the viewpoint's cell; cells outside the lattice
-    are unknown."""
+    are unknown; unknown cells marked in ``ignore`` (holes) are not counted."""
     pts = np.asarray(points_xy, dtype=float).reshape(-1, 2)
     bearings = np.arange(n_rays) * (2.0 * math.pi / n_rays)
     drow, dcol = ray_template(pg.resolution_m, n_rays, range_m)
     reach = window_reach(pg, range_m)
     # one int8 code per padded cell (2 occupied, 1 free, 0 unknown): one flat gather
-    code = np.pad(pg.occupied.astype(np.int8) * 2 + pg.free, reach).ravel()
+    code = pg.occupied.astype(np.int8) * 2 + pg.free
+    if ignore is not None:
+        code = code + 3 * (ignore & pg.unknown)
+    code = np.pad(code, reach).ravel()
     width = pg.shape[1] + 2 * reach
     vr, vc = pg.cell_of(pts)
     vr, vc = np.clip(vr, 0, pg.shape[0] - 1), np.clip(vc, 0, pg.shape[1] - 1)
@@ -68,6 +76,16 @@ def ray_cells(
     side = 2 * reach + 1
     local = (drow + reach) * side + (dcol + reach)
     return np.where(unk & ~blocked, local[None], -1), bearings
+
+
+def unknown_holes(pg: PlanningGrid, min_cells: int) -> np.ndarray:
+    """Unknown cells in 8-connected unknown regions of fewer than ``min_cells`` cells (specks
+    of floor between far beams: holes, not space; not counted as gain)."""
+    labels, n = ndimage.label(pg.unknown, structure=np.ones((3, 3), dtype=bool))
+    sizes = np.bincount(labels.ravel(), minlength=n + 1)
+    small = sizes < min_cells
+    small[0] = False
+    return small[labels]
 
 
 def window_reach(pg: PlanningGrid, range_m: float) -> int:
@@ -93,14 +111,18 @@ def distinct_count(cells: np.ndarray, reach: int) -> np.ndarray:
 
 
 def best_yaw_gain(
-    pg: PlanningGrid, points_xy: np.ndarray, n_rays: int, range_m: float
+    pg: PlanningGrid,
+    points_xy: np.ndarray,
+    n_rays: int,
+    range_m: float,
+    ignore: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per viewpoint: the heading (rad) that points the blind sector away from the unknown,
     and the gain (distinct unknown cells seen) with that heading; see the module docstring."""
     pts = np.asarray(points_xy, dtype=float).reshape(-1, 2)
     if len(pts) == 0:
         return np.zeros(0), np.zeros(0, dtype=np.int64)
-    cells, bearings = ray_cells(pg, pts, n_rays, range_m)
+    cells, bearings = ray_cells(pg, pts, n_rays, range_m, ignore)
     per_ray = (cells >= 0).sum(axis=2)  # (V, R) unknown samples per ray
     window = in_view(bearings, 0.0).astype(float)  # FOV of yaw 0, rolled per yaw below
     # circular correlation: score[v, k] = sum_j per_ray[v, (k + j)] * window[j]
@@ -116,9 +138,16 @@ def best_yaw_gain(
     return yaws, gains
 
 
-def gain_at(pg: PlanningGrid, point_xy: np.ndarray, yaw: float, n_rays: int, range_m: float) -> int:
+def gain_at(
+    pg: PlanningGrid,
+    point_xy: np.ndarray,
+    yaw: float,
+    n_rays: int,
+    range_m: float,
+    ignore: np.ndarray | None = None,
+) -> int:
     """The gain of one viewpoint with a given heading."""
-    cells, bearings = ray_cells(pg, np.asarray(point_xy, float)[None, :2], n_rays, range_m)
+    cells, bearings = ray_cells(pg, np.asarray(point_xy, float)[None, :2], n_rays, range_m, ignore)
     seen = in_view(bearings, yaw)
     reach = window_reach(pg, range_m)
     return int(distinct_count(np.where(seen[None, :, None], cells, -1), reach)[0])

@@ -52,13 +52,16 @@ from slam_uav.nav.base import (
 )
 from slam_uav.nav.clusters import FrontierClusters
 from slam_uav.nav.cost_matrix import path_lengths, travel_costs
-from slam_uav.nav.info_gain import gain_at
+from slam_uav.nav.info_gain import gain_at, unknown_holes
 from slam_uav.nav.planning_grid import PlanningGrid
 from slam_uav.nav.target import TargetPlanner, _carrot
 from slam_uav.nav.viewpoints import Viewpoints, candidate_spots, cluster_viewpoints
 from slam_uav.types import VelocityCommand
 
 _SPEED_DEFAULT = TargetConfig.model_fields["speed_mps"].default
+KEEP_RADIUS_M = 1.0
+"""A cluster with a viewpoint this near the current goal is the goal's cluster (viewpoints
+move a little between replans as the cluster grows and shrinks), m."""
 
 
 class TspConfig(TargetConfig):
@@ -83,6 +86,12 @@ class TspConfig(TargetConfig):
         le=100000,
         description="a cluster whose best viewpoint sees fewer lattice cells (0.6 m2 at 0.1 m) "
         "is done: the coverage rule needs 95 % of the floor, not every corner",
+    )
+    gain_min_unknown_m2: float = Field(
+        0.5,
+        ge=0.0,
+        le=100.0,
+        description="unknown regions smaller than this are holes between far beams, no gain",
     )
     cost_lattice_factor: int = Field(
         2, ge=1, le=8, description="the cost matrix's Dijkstra runs on the lattice pooled by this"
@@ -176,13 +185,17 @@ class TspPlanner(TargetPlanner):
             self.replan_ms.append((time.perf_counter() - t0) * 1e3)
             return None
         order = self._tour(pg, here, yaw, live, keep)
-        pick = self._refine(here, yaw, order)
+        if keep is not None and self._kept_node(keep, [order[0]]) is not None:
+            pick = (keep.copy(), self.goal_yaw if self.goal_yaw is not None else yaw)
+        else:  # a new first cluster: its viewpoint re-picked with the next ones
+            pick = self._refine(here, yaw, order)
         self.replan_ms.append((time.perf_counter() - t0) * 1e3)
         return pick
 
     def _viewpoints(self, pg: PlanningGrid, here: np.ndarray) -> None:
         cfg = self.cfg
         clusters = self.fc.update(pg)
+        holes = self._holes(pg)
         excluded = np.array(self.visited + self.blacklist + self.set_aside).reshape(-1, 2)
         self.views, unreachable = [], []
         for cells in clusters:
@@ -191,8 +204,7 @@ class TspPlanner(TargetPlanner):
             v = cluster_viewpoints(
                 pg,
                 spots,
-                cfg.gain_rays,
-                self._range(),
+                (cfg.gain_rays, self._range(), holes),
                 cfg.min_gain_cells,
                 cfg.viewpoints_per_cluster,
             )
@@ -201,6 +213,10 @@ class TspPlanner(TargetPlanner):
                 unreachable.append(cells_xy.mean(axis=0))
         self.unreachable_clusters = len(unreachable)
         self._unreachable_xy = np.array(unreachable).reshape(-1, 2)
+
+    def _holes(self, pg: PlanningGrid) -> np.ndarray:
+        """Unknown specks not counted as gain (see ``gain_min_unknown_m2``)."""
+        return unknown_holes(pg, max(1, round(self.cfg.gain_min_unknown_m2 / pg.resolution_m**2)))
 
     def _tour(
         self, pg: PlanningGrid, here: np.ndarray, yaw: float, live: list[int], keep
@@ -229,7 +245,7 @@ class TspPlanner(TargetPlanner):
         if keep is None:
             return None
         for n, i in enumerate(live, start=1):
-            if (np.hypot(*(self.views[i].xy - keep).T) < 0.5).any():
+            if (np.hypot(*(self.views[i].xy - keep).T) < KEEP_RADIUS_M).any():
                 return n
         return None
 
@@ -263,7 +279,9 @@ class TspPlanner(TargetPlanner):
         pg = self._planning_grid(inp)
         self._pg = pg
         if not self._approaching and self.goal_yaw is not None:
-            gain = gain_at(pg, self.goal, self.goal_yaw, self.cfg.gain_rays, self._range())
+            gain = gain_at(
+                pg, self.goal, self.goal_yaw, self.cfg.gain_rays, self._range(), self._holes(pg)
+            )
             if gain < self.cfg.min_gain_cells:
                 self.goals_dropped += 1
                 self.goal = None

@@ -76,15 +76,16 @@ def candidate_spots(
 def cluster_viewpoints(
     pg: PlanningGrid,
     spots: np.ndarray,
-    n_rays: int,
-    range_m: float,
+    rays: tuple[int, float, np.ndarray | None],
     min_gain: int,
     keep: int,
 ) -> Viewpoints:
-    """Score ``spots`` and keep the ``keep`` best with gain >= ``min_gain``."""
+    """Score ``spots`` (``rays``: count, range, m, unknown holes to ignore) and keep the
+    ``keep`` best with gain >= ``min_gain``."""
+    n_rays, range_m, holes = rays
     if len(spots) == 0:
         return Viewpoints(np.zeros((0, 2)), np.zeros(0), np.zeros(0, dtype=np.int64))
-    yaws, gains = best_yaw_gain(pg, spots, n_rays, range_m)
+    yaws, gains = best_yaw_gain(pg, spots, n_rays, range_m, holes)
     order = np.argsort(-gains, kind="stable")[:keep]
     order = order[gains[order] >= min_gain]
     return Viewpoints(spots[order], yaws[order], gains[order])
