@@ -3,10 +3,13 @@
 Random viewpoints in a 30 x 20 m box, cost = Euclidean distance x a random detour factor
 (1.0-1.6, asymmetric) / 0.8 m/s, node 0 the vehicle. Run:
 ``python benchmarks/tsp_solvers.py`` (prints solve time, ms, and tour cost, s, per solver).
+OR-Tools is not a dependency (``pip install ortools`` to compare; it pins protobuf < 7): the
+rows are skipped without it.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import time
 
 import numpy as np
@@ -25,9 +28,10 @@ def main() -> None:
     solvers = {
         "elkai (as used)": lambda c: solve_lkh(c),
         "elkai runs=4 x 1000": lambda c: solve_lkh(c, 4, 1000),
-        "ortools first": lambda c: solve_ortools(c, 0.0),
-        "ortools gls 0.2s": lambda c: solve_ortools(c, 0.2),
     }
+    if importlib.util.find_spec("ortools") is not None:
+        solvers["ortools first"] = lambda c: solve_ortools(c, 0.0)
+        solvers["ortools gls 0.2s"] = lambda c: solve_ortools(c, 0.2)
     for n in (5, 15, 40):
         for name, solve in solvers.items():
             times, costs = [], []
