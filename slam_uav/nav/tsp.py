@@ -81,17 +81,18 @@ class TspConfig(TargetConfig):
     )
     gain_rays: int = Field(72, ge=8, le=1080, description="rays over 360 deg (5 deg apart)")
     min_gain_cells: int = Field(
-        60,
+        15,
         ge=1,
         le=100000,
-        description="a cluster whose best viewpoint sees fewer lattice cells (0.6 m2 at 0.1 m) "
-        "is done: the coverage rule needs 95 % of the floor, not every corner",
+        description="a cluster whose best viewpoint sees fewer lattice cells (0.15 m2 at 0.1 m) "
+        "is done (60 cells left too much floor for the 95 % rule: map2 205 m vs 144 m)",
     )
     gain_min_unknown_m2: float = Field(
-        0.5,
+        0.1,
         ge=0.0,
         le=100.0,
-        description="unknown regions smaller than this are holes between far beams, no gain",
+        description="unknown regions smaller than this are holes between far beams, no gain "
+        "(target's min_unknown_area_m2)",
     )
     cost_lattice_factor: int = Field(
         2, ge=1, le=8, description="the cost matrix's Dijkstra runs on the lattice pooled by this"
