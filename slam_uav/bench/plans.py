@@ -83,12 +83,14 @@ def slam_specs(worlds: str, seeds: str, overrides: tuple[str, ...], out: Path) -
 
 
 def _nav_list(navs: str) -> list[str]:
-    from slam_uav.mission import PLANNERS
+    """The planners of a sweep: registered names (built-ins and entry points)."""
+    from slam_uav.nav import registry
 
+    known = list(registry.registered())
     nav_list = [n.strip() for n in navs.split(",") if n.strip()]
     for n in nav_list:
-        if n not in PLANNERS:
-            raise UserError(f"unknown algorithm '{n}' (known: {', '.join(PLANNERS)})")
+        if n not in known:
+            raise UserError(f"unknown algorithm '{n}' (known: {', '.join(known)})")
     return nav_list
 
 
