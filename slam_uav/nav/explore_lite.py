@@ -65,14 +65,12 @@ from slam_uav.nav.astar import astar
 from slam_uav.nav.base import (
     NavInput,
     NavVisuals,
-    heading_command,
     timing_stats,
     transform_xy,
-    wrap_angle,
 )
 from slam_uav.nav.frontier_search import Frontier, search_from
 from slam_uav.nav.planning_grid import PlanningGrid
-from slam_uav.nav.target import _carrot, _shortcut
+from slam_uav.nav.target import _shortcut, follow_path
 from slam_uav.types import VelocityCommand
 
 BLACKLIST_TOLERANCE_CELLS = 5
@@ -266,26 +264,17 @@ class ExploreLitePlanner:
     # ------------------------------------------------------------------ flight
 
     def _follow(self, inp: NavInput, here: np.ndarray) -> VelocityCommand:
-        """``nav.target``'s path follower and velocity law (TargetPlanner._follow)."""
+        """``nav.target``'s path follower and velocity law (:func:`follow_path`)."""
         cfg = self.cfg
-        while len(self.path) > 1 and _dist(self.path[0], here) < cfg.reach_tolerance_m:
-            self.path = self.path[1:]
-        carrot = _carrot(here, self.path, cfg.lookahead_m)
-        d = carrot - here
-        dist_goal = _dist(self.path[0], here) + float(
-            np.hypot(*np.diff(self.path, axis=0).T).sum() if len(self.path) > 1 else 0.0
-        )
-        heading = math.atan2(d[1], d[0]) if np.hypot(*d) > 0.05 else inp.pose.yaw
-        err = wrap_angle(heading - inp.pose.yaw)
-        speed = min(cfg.speed_mps, 0.8 * dist_goal + 0.05)
-        if abs(err) > cfg.turn_in_place_rad:
-            speed = 0.0
-        elif abs(err) > 0.5 * cfg.turn_in_place_rad:
-            speed *= 0.5
-        n = float(np.hypot(*d))
-        v = d / n * speed if n > 1e-6 else np.zeros(2)
-        rate = heading_command(inp.pose, heading, cfg.yaw_gain, cfg.max_yaw_rate_rps)
-        return VelocityCommand(float(v[0]), float(v[1]), self.altitude_m, rate, "world")
+
+        def speed(path: np.ndarray, heading: float) -> float:
+            dist_goal = _dist(path[0], here) + float(
+                np.hypot(*np.diff(path, axis=0).T).sum() if len(path) > 1 else 0.0
+            )
+            return min(cfg.speed_mps, 0.8 * dist_goal + 0.05)
+
+        cmd, self.path = follow_path(inp, here, self.path, cfg, self.altitude_m, speed)
+        return cmd
 
     def _hover(self) -> VelocityCommand:
         return VelocityCommand(0.0, 0.0, self.altitude_m, 0.0, "world")

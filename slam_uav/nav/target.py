@@ -44,6 +44,7 @@ Interpretations and additions where the paper is silent, all configurable (``nav
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -333,26 +334,12 @@ class TargetPlanner:
 
     def _follow(self, inp: NavInput, here: np.ndarray) -> VelocityCommand:
         cfg = self.cfg
-        while (
-            len(self.path) > 1 and float(np.hypot(*(self.path[0] - here))) < cfg.reach_tolerance_m
-        ):
-            self.path = self.path[1:]
-        carrot = _carrot(here, self.path, cfg.lookahead_m)
-        d = carrot - here
-        dist_goal = float(np.hypot(*(self.path[0] - here))) + float(
-            np.hypot(*np.diff(self.path, axis=0).T).sum() if len(self.path) > 1 else 0.0
-        )
-        heading = math.atan2(d[1], d[0]) if np.hypot(*d) > 0.05 else inp.pose.yaw
-        err = wrap_angle(heading - inp.pose.yaw)
-        speed = min(cfg.speed_mps, 0.8 * dist_goal + 0.05)
-        if abs(err) > cfg.turn_in_place_rad:
-            speed = 0.0
-        elif abs(err) > 0.5 * cfg.turn_in_place_rad:
-            speed *= 0.5
-        n = float(np.hypot(*d))
-        v = d / n * speed if n > 1e-6 else np.zeros(2)
-        rate = heading_command(inp.pose, heading, cfg.yaw_gain, cfg.max_yaw_rate_rps)
-        return VelocityCommand(float(v[0]), float(v[1]), self.altitude_m, rate, "world")
+
+        def speed(path: np.ndarray, heading: float) -> float:
+            return min(cfg.speed_mps, 0.8 * remaining_length(here, path) + 0.05)
+
+        cmd, self.path = follow_path(inp, here, self.path, cfg, self.altitude_m, speed)
+        return cmd
 
     def _hover(self) -> VelocityCommand:
         return VelocityCommand(0.0, 0.0, self.altitude_m, 0.0, "world")
@@ -424,3 +411,40 @@ def _shortcut(pg: PlanningGrid, here: np.ndarray, pts: np.ndarray, exempt: float
         first = False
         i = j + 1
     return np.array(out)
+
+
+def remaining_length(here: np.ndarray, path: np.ndarray) -> float:
+    """Length (m) from ``here`` to the path's first point and along the rest of it."""
+    return float(np.hypot(*(path[0] - here))) + float(
+        np.hypot(*np.diff(path, axis=0).T).sum() if len(path) > 1 else 0.0
+    )
+
+
+def follow_path(
+    inp: NavInput,
+    here: np.ndarray,
+    path: np.ndarray,
+    cfg,
+    altitude_m: float,
+    speed_of: Callable[[np.ndarray, float], float],
+) -> tuple[VelocityCommand, np.ndarray]:
+    """Carrot following along ``path`` (map frame, (N, 2) m): drop the points reached within
+    ``cfg.reach_tolerance_m``, head for the carrot ``cfg.lookahead_m`` ahead at
+    ``speed_of(path left, heading)`` m/s, halved or stopped while the heading error is large
+    (turn in place). Returns the command and the path left. ``cfg`` is any planner section
+    with the follower's keys (``TargetConfig``'s)."""
+    while len(path) > 1 and float(np.hypot(*(path[0] - here))) < cfg.reach_tolerance_m:
+        path = path[1:]
+    carrot = _carrot(here, path, cfg.lookahead_m)
+    d = carrot - here
+    n = float(np.hypot(*d))
+    heading = math.atan2(d[1], d[0]) if n > 0.05 else inp.pose.yaw
+    err = wrap_angle(heading - inp.pose.yaw)
+    speed = speed_of(path, heading)
+    if abs(err) > cfg.turn_in_place_rad:
+        speed = 0.0
+    elif abs(err) > 0.5 * cfg.turn_in_place_rad:
+        speed *= 0.5
+    v = d / n * speed if n > 1e-6 else np.zeros(2)
+    rate = heading_command(inp.pose, heading, cfg.yaw_gain, cfg.max_yaw_rate_rps)
+    return VelocityCommand(float(v[0]), float(v[1]), altitude_m, rate, "world"), path

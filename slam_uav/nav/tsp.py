@@ -45,7 +45,6 @@ from slam_uav.nav.atsp import path_cost, solve_open_atsp
 from slam_uav.nav.base import (
     NavInput,
     NavVisuals,
-    heading_command,
     timing_stats,
     transform_xy,
     wrap_angle,
@@ -54,7 +53,7 @@ from slam_uav.nav.clusters import FrontierClusters
 from slam_uav.nav.cost_matrix import path_lengths, travel_costs
 from slam_uav.nav.info_gain import gain_at, unknown_holes
 from slam_uav.nav.planning_grid import PlanningGrid
-from slam_uav.nav.target import TargetPlanner, _carrot
+from slam_uav.nav.target import TargetPlanner, follow_path
 from slam_uav.nav.viewpoints import Viewpoints, candidate_spots, cluster_viewpoints
 from slam_uav.types import VelocityCommand
 
@@ -298,24 +297,12 @@ class TspPlanner(TargetPlanner):
         return np.zeros((0, 2)) if self.goal is None else self.goal[None, :].copy()
 
     def _follow(self, inp: NavInput, here: np.ndarray) -> VelocityCommand:
-        cfg = self.cfg
-        while (
-            len(self.path) > 1 and float(np.hypot(*(self.path[0] - here))) < cfg.reach_tolerance_m
-        ):
-            self.path = self.path[1:]
-        carrot = _carrot(here, self.path, cfg.lookahead_m)
-        d = carrot - here
-        n = float(np.hypot(*d))
-        heading = math.atan2(d[1], d[0]) if n > 0.05 else inp.pose.yaw
-        err = wrap_angle(heading - inp.pose.yaw)
-        speed = self._speed(here, heading)
-        if abs(err) > cfg.turn_in_place_rad:
-            speed = 0.0
-        elif abs(err) > 0.5 * cfg.turn_in_place_rad:
-            speed *= 0.5
-        v = d / n * speed if n > 1e-6 else np.zeros(2)
-        rate = heading_command(inp.pose, heading, cfg.yaw_gain, cfg.max_yaw_rate_rps)
-        return VelocityCommand(float(v[0]), float(v[1]), self.altitude_m, rate, "world")
+        def speed(path: np.ndarray, heading: float) -> float:
+            self.path = path
+            return self._speed(here, heading)
+
+        cmd, self.path = follow_path(inp, here, self.path, self.cfg, self.altitude_m, speed)
+        return cmd
 
     def _speed(self, here: np.ndarray, heading: float) -> float:
         """The speed profile: cap, goal approach, clearance, known-free distance ahead."""
