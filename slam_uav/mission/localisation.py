@@ -94,11 +94,8 @@ class TruthLocalisation:
     name = "truth"
     follows_map_frame = False
 
-    def __init__(
-        self, start_pose: Pose2, lidar_offset_xy: np.ndarray, grid_cfg: GridConfig
-    ) -> None:
+    def __init__(self, start_pose: Pose2, grid_cfg: GridConfig) -> None:
         self._start = start_pose
-        self._lidar_xy = np.asarray(lidar_offset_xy, dtype=float)[:2]
         self._no_map = OccupancyGrid(grid_cfg)  # a vehicle on the truth has no map of its own
 
     def first_setpoint(self, altitude_m: float) -> PositionCommand:
@@ -107,13 +104,15 @@ class TruthLocalisation:
         return PositionCommand(s.x, s.y, altitude_m, s.yaw)
 
     def nav_input(self, out: StepOutput, altitude: AltitudeFilter, scan: LidarScan | None):
+        """The true planar pose; no scan and no map (the tour reads only ``t`` and ``pose``,
+        so no scan is converted on this path)."""
         pos = out.truth.position_m
         return NavInput(
             t=out.t,
             pose=Pose2(float(pos[0]), float(pos[1]), yaw_of(out.rotation)),
             covariance=np.zeros((3, 3)),
             altitude_m=altitude.altitude_m,
-            scan=None if scan is None else ScanView.from_scan(scan, self._lidar_xy),
+            scan=None,
             grid=self._no_map,
         )
 

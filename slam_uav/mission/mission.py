@@ -208,7 +208,7 @@ class Mission:
         if self.scripted:
             s = self.spec.starts[self.start]
             start_pose = Pose2(s.x, s.y, math.radians(s.yaw_deg))
-            localisation = TruthLocalisation(start_pose, quad.lidar_offset_m, cfg.grid)
+            localisation = TruthLocalisation(start_pose, cfg.grid)
         else:
             assert estimator is not None  # planners need slam.enabled (checked in __init__)
             localisation = EstimateLocalisation(estimator, quad.lidar_offset_m)

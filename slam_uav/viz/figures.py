@@ -165,15 +165,20 @@ def plot_nav_coverage(runs: list[dict[str, Any]], world: str) -> Figure:
         c = [p[1] for p in series]
         ax.plot(t, c, color=color, lw=1.0, alpha=0.7, label=None if nav in seen else label)
         seen.add(nav)
+    _finish_coverage_axes(fig, ax, "sim time [s]", f"{world}: coverage over time")
+    return fig
+
+
+def _finish_coverage_axes(fig: Figure, ax, xlabel: str, title: str) -> None:
+    """The completion line, labels, limits, grid and legend of a coverage plot."""
     ax.axhline(0.95, color="black", lw=0.8, ls="--", label="completion (0.95)")
-    ax.set_xlabel("sim time [s]")
+    ax.set_xlabel(xlabel)
     ax.set_ylabel("coverage of reachable free area")
     ax.set_ylim(0, 1.02)
     ax.grid(alpha=0.3)
     ax.legend()
-    ax.set_title(f"{world}: coverage over time")
+    ax.set_title(title)
     fig.tight_layout()
-    return fig
 
 
 def coverage_against_distance(run: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
@@ -222,12 +227,6 @@ def plot_nav_coverage_distance(runs: list[dict[str, Any]], world: str) -> Figure
         x, band = grid_m[flying], band[:, flying]
         ax.plot(x, band.mean(axis=0), color=color, lw=1.6, label=f"{label} (mean of {len(band)})")
         ax.fill_between(x, band.min(axis=0), band.max(axis=0), color=color, alpha=0.18, lw=0)
-    ax.axhline(0.95, color="black", lw=0.8, ls="--", label="completion (0.95)")
-    ax.set_xlabel("distance flown [m]")
-    ax.set_ylabel("coverage of reachable free area")
-    ax.set_ylim(0, 1.02)
-    ax.grid(alpha=0.3)
-    ax.legend()
-    ax.set_title(f"{world}: coverage against distance (band: lowest to highest run)")
-    fig.tight_layout()
+    title = f"{world}: coverage against distance (band: lowest to highest run)"
+    _finish_coverage_axes(fig, ax, "distance flown [m]", title)
     return fig
