@@ -161,6 +161,24 @@ class PlanningGrid:
         inside = self.inside(rows, cols)
         return not bool(self.occupied[rows[inside], cols[inside]].any())
 
+    def sees_all(self, points_xy: np.ndarray, b_xy: np.ndarray) -> np.ndarray:
+        """:meth:`sees` from each of ``points_xy`` (N, 2) to ``b_xy``, at once (the same
+        samples, so the same answers). Bool (N,)."""
+        a = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+        b = np.asarray(b_xy, dtype=float)[:2]
+        if len(a) == 0:
+            return np.zeros(0, dtype=bool)
+        lengths = np.hypot(*(b - a).T)
+        n = np.maximum(2, np.ceil(lengths / (0.5 * self.resolution_m)).astype(np.int64) + 1)
+        i = np.arange(int(n.max()))[None, :]
+        s = i * (1.0 / (n - 1))[:, None]  # np.linspace(0, 1, n), row by row
+        s[np.arange(len(a)), n - 1] = 1.0
+        pts = a[:, None, :] + s[:, :, None] * (b - a)[:, None, :]
+        rows, cols = self.cell_of(pts.reshape(-1, 2))
+        hit = self.inside(rows, cols) & (i < n[:, None]).ravel()
+        hit[hit] = self.occupied[rows[hit], cols[hit]]
+        return ~hit.reshape(len(a), -1).any(axis=1)
+
     def is_flyable(self, a_xy: np.ndarray, b_xy: np.ndarray, exempt_start_m: float = 0.0) -> bool:
         """isFlyable (the paper's Algorithm 4): the straight segment a -> b (world m) crosses
         only flyable cells, sampled every half cell; samples within ``exempt_start_m`` of

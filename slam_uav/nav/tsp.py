@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
 from pydantic import Field
@@ -51,6 +51,7 @@ from slam_uav.nav.base import (
 )
 from slam_uav.nav.clusters import FrontierClusters
 from slam_uav.nav.cost_matrix import path_lengths, travel_costs
+from slam_uav.nav.gain_cache import GainCache
 from slam_uav.nav.info_gain import gain_at, unknown_holes
 from slam_uav.nav.planning_grid import PlanningGrid
 from slam_uav.nav.target import TargetPlanner, follow_path
@@ -97,6 +98,12 @@ class TspConfig(TargetConfig):
         2, ge=1, le=8, description="the cost matrix's Dijkstra runs on the lattice pooled by this"
     )
     viewpoints_per_cluster: int = Field(4, ge=1, le=50)
+    view_radii_m: tuple[Annotated[float, Field(gt=0.0, le=30.0)], ...] = Field(
+        (0.8, 1.8),
+        min_length=1,
+        max_length=8,
+        description="rings of candidate viewpoints around a cluster's centre, m (8 spots each)",
+    )
     max_cluster_extent_m: float = Field(
         3.0, gt=0.2, le=50.0, description="longer clusters are split along their main axis"
     )
@@ -120,6 +127,7 @@ class TspPlanner(TargetPlanner):
         super().__init__(cfg, altitude_m)
         self.cfg: TspConfig = cfg
         self.fc = FrontierClusters(cfg.min_frontier_cells, cfg.max_cluster_extent_m)
+        self.gain_cache = GainCache(cfg.gain_rays, self._range())
         self.views: list[Viewpoints] = []
         self.tour_xy = np.zeros((0, 2))
         self.goal_yaw: float | None = None
@@ -197,20 +205,25 @@ class TspPlanner(TargetPlanner):
         clusters = self.fc.update(pg)
         holes = self._holes(pg)
         excluded = np.array(self.visited + self.blacklist + self.set_aside).reshape(-1, 2)
+        per_cluster = [
+            candidate_spots(
+                pg, here, self.fc.cells_xy(c), excluded, cfg.visit_radius_m, cfg.view_radii_m
+            )
+            for c in clusters
+        ]
+        spots = np.vstack([np.zeros((0, 2)), *[s for s, _ in per_cluster]])
+        yaws, gains = self.gain_cache.gains(pg, spots, holes)
         self.views, unreachable = [], []
-        for cells in clusters:
-            cells_xy = self.fc.cells_xy(cells)
-            spots, out_of_reach = candidate_spots(pg, here, cells_xy, excluded, cfg.visit_radius_m)
+        k = 0
+        for cells, (mine, out_of_reach) in zip(clusters, per_cluster, strict=True):
+            part = slice(k, k + len(mine))
+            k += len(mine)
             v = cluster_viewpoints(
-                pg,
-                spots,
-                (cfg.gain_rays, self._range(), holes),
-                cfg.min_gain_cells,
-                cfg.viewpoints_per_cluster,
+                mine, yaws[part], gains[part], cfg.min_gain_cells, cfg.viewpoints_per_cluster
             )
             self.views.append(v)
             if not len(v) and out_of_reach:
-                unreachable.append(cells_xy.mean(axis=0))
+                unreachable.append(self.fc.cells_xy(cells).mean(axis=0))
         self.unreachable_clusters = len(unreachable)
         self._unreachable_xy = np.array(unreachable).reshape(-1, 2)
 
@@ -326,6 +339,7 @@ class TspPlanner(TargetPlanner):
         super().reframe(old_in_new)
         t = np.asarray(old_in_new, dtype=float)
         self.fc.reset()
+        self.gain_cache.reset()
         self.views = []
         self._pg = None
         if len(self.tour_xy):
@@ -345,6 +359,8 @@ class TspPlanner(TargetPlanner):
             "tour_solves": self.tour_solves,
             "clusters": len(self.fc.clusters),
             "cluster_updates": self.fc.updates,
+            "gain_cache_hits": self.gain_cache.hits,
+            "gain_cache_misses": self.gain_cache.misses,
             "unreachable": self.unreachable_clusters,
             "astar_plans": self.replans,
             "goals_dropped": self.goals_dropped,

@@ -19,7 +19,9 @@ from slam_uav.nav.atsp import (
 )
 from slam_uav.nav.clusters import FrontierClusters, LatticeState, extract_clusters
 from slam_uav.nav.cost_matrix import path_lengths
-from slam_uav.nav.info_gain import FOV_HALF_RAD, best_yaw_gain, gain_at
+from slam_uav.nav.gain_cache import GainCache
+from slam_uav.nav.info_gain import FOV_HALF_RAD, best_yaw_gain, gain_at, unknown_holes
+from slam_uav.nav.planning_grid import PlanningGrid
 
 
 class FakeLattice:
@@ -167,3 +169,45 @@ def test_dijkstra_lengths_equal_astar():
             path = astar(lat.flyable, cells[i], cells[j])
             want = np.inf if path is None else path_length_cells(path) * 0.1
             assert lengths[i, j] == pytest.approx(want)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_cached_gains_equal_fresh_ones_as_the_lattice_changes(seed):
+    """The gain cache over a sequence of local changes, growths and shifts of the window
+    gives exactly best_yaw_gain's answer, and reuses what lies away from the changes."""
+    rng = np.random.default_rng(seed)
+    cache = GainCache(n_rays=36, range_m=1.2)
+    state = random_state(rng, (70, 80))
+    offset = np.array([0, 0])
+    for _ in range(8):
+        r, c = rng.integers(0, 60, size=2)
+        h, w = rng.integers(2, 8, size=2)
+        state[r : r + h, c : c + w] = random_state(rng, state[r : r + h, c : c + w].shape)
+        if rng.random() < 0.4:
+            grow = rng.integers(0, 3, size=4)
+            state = np.pad(state, ((grow[0], grow[1]), (grow[2], grow[3])))
+            offset = offset - grow[[0, 2]]
+        lat = FakeLattice(state, (float(offset[1]) * 0.1, float(offset[0]) * 0.1))
+        holes = unknown_holes(lat, 6)
+        rows, cols = np.nonzero(lat.free)
+        pick = rng.choice(len(rows), size=min(60, len(rows)), replace=False)
+        spots = lat.centre_of(rows[pick], cols[pick])
+        got_yaw, got_gain = cache.gains(lat, spots, holes)
+        want_yaw, want_gain = best_yaw_gain(lat, spots, 36, 1.2, holes)
+        assert (got_gain == want_gain).all()
+        assert np.allclose(got_yaw, want_yaw)
+    assert cache.hits > 0 and cache.misses > 0
+
+
+def test_sees_all_equals_sees_one_by_one():
+    rng = np.random.default_rng(3)
+    state = random_state(rng, (50, 50))
+    lat = FakeLattice(state)
+    lat.occupied = state == 2
+    grid = PlanningGrid.__new__(PlanningGrid)  # the masks only: sees reads these
+    grid.occupied, grid.origin_xy_m, grid.resolution_m = lat.occupied, (0.0, 0.0), 0.1
+    pts = rng.uniform(-0.5, 5.5, size=(200, 2))
+    target = np.array([2.45, 2.55])
+    want = [grid.sees(p, target) for p in pts]
+    assert grid.sees_all(pts, target).tolist() == want
+    assert 0 < sum(want) < len(want)
