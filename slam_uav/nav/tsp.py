@@ -99,10 +99,12 @@ class TspConfig(TargetConfig):
     )
     viewpoints_per_cluster: int = Field(4, ge=1, le=50)
     view_radii_m: tuple[Annotated[float, Field(gt=0.0, le=30.0)], ...] = Field(
-        (0.8, 1.8),
+        (0.8, 1.8, 3.0, 4.5),
         min_length=1,
         max_length=8,
-        description="rings of candidate viewpoints around a cluster's centre, m (8 spots each)",
+        description="rings of candidate viewpoints around a cluster's centre, m (8 spots each);"
+        " the outer rings let a room's far frontier be seen from where the vehicle already is"
+        " (map2 starts 0/2/4/5: 144/167/254/107 m with (0.8, 1.8))",
     )
     max_cluster_extent_m: float = Field(
         3.0, gt=0.2, le=50.0, description="longer clusters are split along their main axis"
