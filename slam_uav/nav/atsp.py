@@ -104,6 +104,15 @@ def solve_open_atsp(cost: np.ndarray, runs: int = 1) -> list[int]:
     return solve_lkh(cost, runs)
 
 
+def solve_open_atsp_first(cost: np.ndarray, first: int, runs: int = 1) -> list[int]:
+    """The best open path from node 0 whose first stop is node ``first``: the open ATSP from
+    ``first`` through the other nodes (the tour that keeps the current goal, judged fairly
+    against the free tour)."""
+    nodes = [first, *[n for n in range(1, len(cost)) if n != first]]
+    sub_order = solve_open_atsp(cost[np.ix_(nodes, nodes)], runs)
+    return [0, *[nodes[m] for m in sub_order]]
+
+
 def solve_ortools(cost: np.ndarray, time_limit_s: float = 0.0) -> list[int]:
     """The same open path by OR-Tools routing (for the solver comparison only): cheapest-arc
     first solution, improved by guided local search when ``time_limit_s`` > 0."""

@@ -57,15 +57,51 @@ def _shifted(mask: np.ndarray, r: int, c: int, dr: int, dc: int) -> np.ndarray:
     return mask[r0 : r0 + n_rows - abs(dr), c0 : c0 + n_cols - abs(dc)]
 
 
-def coarse_flyable(flyable: np.ndarray, factor: int) -> np.ndarray:
-    """``flyable`` pooled by ``factor``: a coarse cell is flyable when all its cells are (the
-    lattice edge padded with blocked cells)."""
-    if factor <= 1:
-        return flyable
-    pr, pc = (-flyable.shape[0]) % factor, (-flyable.shape[1]) % factor
-    m = np.pad(flyable, ((0, pr), (0, pc)), constant_values=False)
-    r, c = m.shape
-    return m.reshape(r // factor, factor, c // factor, factor).all(axis=(1, 3))
+def coarse_graph(flyable: np.ndarray, factor: int) -> tuple[sparse.csr_matrix, np.ndarray]:
+    """The move graph of the lattice pooled by ``factor``: a coarse cell is a node when any
+    of its cells is flyable, and two neighbouring coarse cells are joined when some move of
+    the fine graph (:func:`lattice_graph`'s moves) goes from one to the other. So it never
+    cuts a connection of the fine graph (pooling that asks all cells to be flyable cuts
+    doorways and corridors a few cells wide: map2's tours met unreachable pairs in 42 of 59
+    cost matrices); it may join flyable cells that a gap narrower than a coarse cell parts
+    (never a wall: flyable cells keep the clearance from it), and its lengths differ from
+    the fine ones by about a coarse cell per end. Returns the graph (edge lengths in coarse
+    cells: 1 or sqrt 2) and the node index of each coarse cell (-1: none)."""
+    f = factor
+    fly = np.pad(flyable, ((0, (-flyable.shape[0]) % f), (0, (-flyable.shape[1]) % f)))
+    n_rows, n_cols = fly.shape[0] // f, fly.shape[1] // f
+    used = fly.reshape(n_rows, f, n_cols, f).any(axis=(1, 3))
+    # a fine move across the boundary between two coarse cells (a fine diagonal move across
+    # a side implies a straight one: it needs both cells it cuts past flyable)
+    across_cols = fly[:, f - 1 : -1 : f] & fly[:, f::f]  # (rows, n_cols - 1)
+    across_rows = fly[f - 1 : -1 : f, :] & fly[f::f, :]  # (n_rows - 1, cols)
+    right = across_cols.reshape(n_rows, f, n_cols - 1).any(axis=1)
+    down = across_rows.reshape(n_rows - 1, n_cols, f).any(axis=2)
+    # fine diagonal moves through a corner of four coarse cells
+    a, b = fly[f - 1 : -1 : f, f - 1 : -1 : f], fly[f::f, f::f]
+    down_right = a & b & fly[f::f, f - 1 : -1 : f] & fly[f - 1 : -1 : f, f::f]
+    a, b = fly[f - 1 : -1 : f, f::f], fly[f::f, f - 1 : -1 : f]
+    down_left = a & b & fly[f::f, f::f] & fly[f - 1 : -1 : f, f - 1 : -1 : f]
+    node = np.full((n_rows, n_cols), -1, dtype=np.int64)
+    node[used] = np.arange(int(used.sum()))
+    src, dst, w = [], [], []
+    for mask, (dr, dc), length in (
+        (right, (0, 1), 1.0),
+        (down, (1, 0), 1.0),
+        (down_right, (1, 1), math.sqrt(2.0)),
+        (down_left, (1, -1), math.sqrt(2.0)),
+    ):
+        rows, cols = np.nonzero(mask)
+        c0 = cols + (1 if dc < 0 else 0)  # down_left's column j is the upper cell's j + 1
+        src.append(node[rows, c0])
+        dst.append(node[rows + dr, c0 + dc])
+        w.append(np.full(len(rows), length))
+    s, d, ww = np.concatenate(src), np.concatenate(dst), np.concatenate(w)
+    n = int(used.sum())
+    g = sparse.csr_matrix(
+        (np.concatenate((ww, ww)), (np.concatenate((s, d)), np.concatenate((d, s)))), shape=(n, n)
+    )
+    return g, node
 
 
 def path_lengths(
@@ -73,10 +109,12 @@ def path_lengths(
 ) -> np.ndarray:
     """Shortest lattice path lengths (m) between all ``nodes_xy`` (N, 2); node 0 is the
     vehicle, placed at ``start_cell`` (its nearest flyable cell). ``inf`` if unreachable.
-    With ``factor`` > 1 on the lattice pooled by it (``factor``-times fewer nodes per side;
-    a node falls in the coarse cell of its cell, or a flyable 8-neighbour of it)."""
-    fly = coarse_flyable(pg.flyable, factor)
-    graph, node = lattice_graph(fly)
+    With ``factor`` > 1 on :func:`coarse_graph` (``factor``-times fewer nodes per side; a
+    node falls in the coarse cell of its cell, or a neighbouring coarse node)."""
+    if factor <= 1:
+        graph, node = lattice_graph(pg.flyable)
+    else:
+        graph, node = coarse_graph(pg.flyable, factor)
     rows, cols = pg.cell_of(nodes_xy)
     rows[0], cols[0] = start_cell
     rows, cols = rows // factor, cols // factor
@@ -85,7 +123,8 @@ def path_lengths(
     ok = idx >= 0
     if ok.sum() == 0:
         return out
-    dist = dijkstra(graph, directed=False, indices=idx[ok])
+    # the graph holds both directions of every move: the directed search is the same, faster
+    dist = dijkstra(graph, directed=True, indices=idx[ok])
     out[np.ix_(ok, ok)] = dist[:, idx[ok]] * (pg.resolution_m * factor)
     return out
 

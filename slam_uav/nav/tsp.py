@@ -41,7 +41,7 @@ import numpy as np
 from pydantic import Field
 
 from slam_uav.config import TargetConfig
-from slam_uav.nav.atsp import path_cost, solve_open_atsp
+from slam_uav.nav.atsp import path_cost, solve_open_atsp, solve_open_atsp_first
 from slam_uav.nav.base import (
     NavInput,
     NavVisuals,
@@ -113,6 +113,13 @@ class TspConfig(TargetConfig):
     switch_margin: float = Field(
         0.15, ge=0.0, le=1.0, description="a new first goal must save this fraction of time"
     )
+    switch_min_s: float = Field(
+        8.0,
+        ge=0.0,
+        le=600.0,
+        description="... and at least this much, s (near the end the tour is short and a "
+        "fraction of it flips the goal between two neighbouring clusters every replan)",
+    )
     clearance_speed_gain: float = Field(
         3.0, gt=0.0, le=20.0, description="speed cap per m of clearance beyond the required"
     )
@@ -138,8 +145,16 @@ class TspPlanner(TargetPlanner):
         self.unreachable_clusters = 0
         self.replan_ms: list[float] = []
         self._pg: PlanningGrid | None = None
+        self._pg_t = -math.inf
+        self._goal_cells: np.ndarray | None = None  # global cells of the goal's cluster
 
     # ------------------------------------------------------------------ replanning
+
+    def _planning_grid(self, inp: NavInput) -> PlanningGrid:
+        """One lattice per navigation step: the tour's checks and target's share it."""
+        if self._pg is None or self._pg_t != inp.t:
+            self._pg, self._pg_t = super()._planning_grid(inp), inp.t
+        return self._pg
 
     def _range(self) -> float:
         return min(self.cfg.gain_range_m, self.cfg.lidar_range_m)
@@ -147,7 +162,6 @@ class TspPlanner(TargetPlanner):
     def _select(self, inp: NavInput, here: np.ndarray) -> None:
         self._last_check_t = inp.t
         pg = self._planning_grid(inp)
-        self._pg = pg
         self._readmit(pg, here)
         pick = self._replan(pg, here, inp.pose.yaw, keep=None)
         if pick is None:
@@ -194,11 +208,17 @@ class TspPlanner(TargetPlanner):
             self.tour_xy = np.zeros((0, 2))
             self.replan_ms.append((time.perf_counter() - t0) * 1e3)
             return None
-        order = self._tour(pg, here, yaw, live, keep)
-        if keep is not None and self._kept_node(keep, [order[0]]) is not None:
+        kept = self._goal_cluster(keep, live)
+        order = self._tour(pg, here, yaw, live, kept)
+        if keep is not None and (kept is None or order[0] == kept):
+            # the goal still sees unknown (checked before): its cluster first, or lost track
+            # of (a cluster that changed beyond recognition): keep flying to it
             pick = (keep.copy(), self.goal_yaw if self.goal_yaw is not None else yaw)
+            if kept is not None:
+                self._goal_cells = self.fc.clusters[kept]
         else:  # a new first cluster: its viewpoint re-picked with the next ones
             pick = self._refine(here, yaw, order)
+            self._goal_cells = self.fc.clusters[order[0]]
         self.replan_ms.append((time.perf_counter() - t0) * 1e3)
         return pick
 
@@ -234,9 +254,11 @@ class TspPlanner(TargetPlanner):
         return unknown_holes(pg, max(1, round(self.cfg.gain_min_unknown_m2 / pg.resolution_m**2)))
 
     def _tour(
-        self, pg: PlanningGrid, here: np.ndarray, yaw: float, live: list[int], keep
+        self, pg: PlanningGrid, here: np.ndarray, yaw: float, live: list[int], kept: int | None
     ) -> list[int]:
-        """Cluster indices in tour order (the ATSP over each cluster's best viewpoint)."""
+        """Cluster indices in tour order (the ATSP over each cluster's best viewpoint); the
+        goal's cluster ``kept`` stays first unless another tour saves ``switch_margin`` of
+        the time and ``switch_min_s``."""
         cfg = self.cfg
         nodes = np.vstack([here, *[self.views[i].xy[0] for i in live]])
         yaws = np.array([yaw, *[self.views[i].yaw[0] for i in live]])
@@ -247,21 +269,31 @@ class TspPlanner(TargetPlanner):
         cost = travel_costs(lengths, yaws, cfg.max_speed_mps, cfg.max_yaw_rate_rps)
         order = solve_open_atsp(cost)
         self.tour_solves += 1
-        k = self._kept_node(keep, live)
+        k = None if kept is None else live.index(kept) + 1
         if k is not None and order[1] != k:
-            alt = [0, k, *[n for n in order[1:] if n != k]]
-            if path_cost(cost, order) > (1.0 - cfg.switch_margin) * path_cost(cost, alt):
+            alt = solve_open_atsp_first(cost, k)
+            self.tour_solves += 1
+            kept_cost = path_cost(cost, alt)
+            saving = kept_cost - path_cost(cost, order)
+            if saving < max(cfg.switch_margin * kept_cost, cfg.switch_min_s):
                 order = alt
         self.tour_xy = nodes[order]
         return [live[n - 1] for n in order[1:]]
 
-    def _kept_node(self, keep: np.ndarray | None, live: list[int]) -> int | None:
-        """Tour node (1-based) of the cluster one of whose viewpoints is the current goal."""
+    def _goal_cluster(self, keep: np.ndarray | None, live: list[int]) -> int | None:
+        """The live cluster the current goal ``keep`` serves: the one sharing most frontier
+        cells with the cluster it was picked for (clusters shrink and split as they are seen,
+        and their best viewpoints jump between rings), else one with a viewpoint near it."""
         if keep is None:
             return None
-        for n, i in enumerate(live, start=1):
+        if self._goal_cells is not None and len(self._goal_cells):
+            old = _cell_keys(self._goal_cells)
+            shared = [int(np.isin(_cell_keys(self.fc.clusters[i]), old).sum()) for i in live]
+            if max(shared) > 0:
+                return live[int(np.argmax(shared))]
+        for i in live:
             if (np.hypot(*(self.views[i].xy - keep).T) < KEEP_RADIUS_M).any():
-                return n
+                return i
         return None
 
     def _refine(self, here: np.ndarray, yaw: float, order: list[int]) -> tuple[np.ndarray, float]:
@@ -292,7 +324,6 @@ class TspPlanner(TargetPlanner):
         and a re-solved tour may switch to a better first goal."""
         assert self.goal is not None
         pg = self._planning_grid(inp)
-        self._pg = pg
         if not self._approaching and self.goal_yaw is not None:
             gain = gain_at(
                 pg, self.goal, self.goal_yaw, self.cfg.gain_rays, self._range(), self._holes(pg)
@@ -342,6 +373,7 @@ class TspPlanner(TargetPlanner):
         t = np.asarray(old_in_new, dtype=float)
         self.fc.reset()
         self.gain_cache.reset()
+        self._goal_cells = None
         self.views = []
         self._pg = None
         if len(self.tour_xy):
@@ -372,6 +404,11 @@ class TspPlanner(TargetPlanner):
             **self.rule.stats(),
             **timing_stats("replan", self.replan_ms),
         }
+
+
+def _cell_keys(cells: np.ndarray) -> np.ndarray:
+    """One int64 per global lattice cell ``(row, col)`` (K, 2)."""
+    return cells[:, 0].astype(np.int64) * (1 << 32) + cells[:, 1].astype(np.int64)
 
 
 def _free_run(pg: PlanningGrid, here: np.ndarray, heading: float, max_m: float) -> float:

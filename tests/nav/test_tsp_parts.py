@@ -3,6 +3,7 @@ the ATSP solver = brute-force optimum, Dijkstra path lengths = A*'s."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -16,6 +17,7 @@ from slam_uav.nav.atsp import (
     solve_brute_force,
     solve_lkh,
     solve_open_atsp,
+    solve_open_atsp_first,
 )
 from slam_uav.nav.clusters import FrontierClusters, LatticeState, extract_clusters
 from slam_uav.nav.cost_matrix import path_lengths
@@ -211,3 +213,46 @@ def test_sees_all_equals_sees_one_by_one():
     want = [grid.sees(p, target) for p in pts]
     assert grid.sees_all(pts, target).tolist() == want
     assert 0 < sum(want) < len(want)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_tour_with_a_fixed_first_stop_is_the_best_such_tour(seed):
+    rng = np.random.default_rng(seed)
+    n = 7
+    cost = rng.uniform(1.0, 30.0, size=(n, n))
+    for first in range(1, n):
+        got = solve_open_atsp_first(cost, first)
+        assert got[:2] == [0, first] and sorted(got) == list(range(n))
+        rest = [m for m in range(1, n) if m != first]
+        best = min(path_cost(cost, [0, first, *p]) for p in itertools.permutations(rest))
+        assert path_cost(cost, got) == pytest.approx(best, abs=0.02)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_coarse_cost_graph_connects_what_the_lattice_connects(seed):
+    """Pooled by 2 or 3, the cost graph keeps every connection of the fine lattice (narrow
+    passages included) and, with the clearance flyable cells keep, no other; its lengths
+    stay within a coarse cell per end of the fine ones."""
+    rng = np.random.default_rng(seed)
+    state = np.ones((60, 64), dtype=np.int8)
+    for _ in range(6):  # boxes and unknown patches
+        r, c = rng.integers(0, 50, size=2)
+        state[r : r + rng.integers(2, 9), c : c + rng.integers(2, 9)] = rng.choice([0, 2])
+    state[:, 30] = 2  # a wall with a door: pooling by "all cells" cuts a narrow passage
+    state[26:35, 25:36] = 1
+    state[:26, 30] = state[35:, 30] = 2
+    lat = FakeLattice(state, res=0.1)
+    # flyable keeps 0.4 m from anything not free, so the door's passage is one cell wide
+    lat.flyable = ndimage.distance_transform_edt(state == 1) >= 4.5
+    assert lat.flyable[30, 30] and not lat.flyable[29, 30] and not lat.flyable[31, 30]
+    rows, cols = np.nonzero(lat.flyable)
+    pick = rng.choice(len(rows), size=8, replace=False)
+    nodes = lat.centre_of(rows[pick], cols[pick])
+    start = (int(rows[pick[0]]), int(cols[pick[0]]))
+    fine = path_lengths(lat, nodes, start, factor=1)
+    for factor in (2, 3):
+        coarse = path_lengths(lat, nodes, start, factor=factor)
+        assert (np.isfinite(coarse) == np.isfinite(fine)).all()
+        ok = np.isfinite(fine)
+        slack = 2 * 2 * factor * 0.1  # a coarse cell's diagonal at each end, generously
+        assert (np.abs(coarse[ok] - fine[ok]) <= slack + 0.1 * fine[ok]).all()
