@@ -31,9 +31,14 @@ FOV_HALF_RAD = math.radians(135.0)
 
 
 @functools.lru_cache(maxsize=8)
-def ray_template(res_m: float, n_rays: int, range_m: float) -> tuple[np.ndarray, np.ndarray]:
-    """Cell offsets ``(drow, dcol)`` (n_rays, samples) of the ray samples cast from a cell's
-    centre (the same for every cell: viewpoints are cell centres)."""
+def ray_template(
+    res_m: float, n_rays: int, range_m: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cell offsets ``(drow, dcol)`` (n_rays, cells) of the cells the ray samples fall in,
+    cast from a cell's centre (the same for every cell: viewpoints are cell centres), and
+    how many samples fall in each (``weight``). A ray's samples pass through its cells in
+    order, so each cell is listed once; rays with fewer cells repeat their last one with
+    weight 0."""
     bearings = np.arange(n_rays) * (2.0 * math.pi / n_rays)
     step = 0.5 * res_m
     dists = np.arange(1, int(math.ceil(range_m / step)) + 1) * step
@@ -41,7 +46,17 @@ def ray_template(res_m: float, n_rays: int, range_m: float) -> tuple[np.ndarray,
     dy = np.sin(bearings)[:, None] * dists[None, :]
     dcol = np.floor(0.5 + dx / res_m).astype(np.int64)
     drow = np.floor(0.5 + dy / res_m).astype(np.int64)
-    return drow, dcol
+    new_cell = np.ones(drow.shape, dtype=bool)
+    new_cell[:, 1:] = (np.diff(drow, axis=1) != 0) | (np.diff(dcol, axis=1) != 0)
+    width = int(new_cell.sum(axis=1).max())
+    rows, cols, weights = (np.zeros((n_rays, width), dtype=np.int64) for _ in range(3))
+    for k in range(n_rays):
+        starts = np.flatnonzero(new_cell[k])
+        n = len(starts)
+        rows[k, :n], cols[k, :n] = drow[k, starts], dcol[k, starts]
+        weights[k, :n] = np.diff(np.append(starts, drow.shape[1]))
+        rows[k, n:], cols[k, n:] = rows[k, n - 1], cols[k, n - 1]
+    return rows, cols, weights
 
 
 def ray_cells(
@@ -51,14 +66,14 @@ def ray_cells(
     range_m: float,
     ignore: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Per viewpoint, ray and sample: the index of the unknown lattice cell the sample sees,
-    in a window of side ``2 * reach + 1`` cells centred on the viewpoint's own cell (``-1``
-    if the sample is not unknown or lies behind an occupied cell); and the rays' bearings
+    """Per viewpoint, ray and cell of :func:`ray_template`: the index of the unknown lattice
+    cell seen, in a window of side ``2 * reach + 1`` cells centred on the viewpoint's own
+    cell (``-1`` if not unknown or behind an occupied cell); and the rays' bearings
     (n_rays,). Rays start at the centre of the viewpoint's cell; cells outside the lattice
     are unknown; unknown cells marked in ``ignore`` (holes) are not counted."""
     pts = np.asarray(points_xy, dtype=float).reshape(-1, 2)
     bearings = np.arange(n_rays) * (2.0 * math.pi / n_rays)
-    drow, dcol = ray_template(pg.resolution_m, n_rays, range_m)
+    drow, dcol, _ = ray_template(pg.resolution_m, n_rays, range_m)
     reach = window_reach(pg, range_m)
     # one int8 code per padded cell (2 occupied, 1 free, 0 unknown): one flat gather
     code = pg.occupied.astype(np.int8) * 2 + pg.free
@@ -123,7 +138,8 @@ def best_yaw_gain(
     if len(pts) == 0:
         return np.zeros(0), np.zeros(0, dtype=np.int64)
     cells, bearings = ray_cells(pg, pts, n_rays, range_m, ignore)
-    per_ray = (cells >= 0).sum(axis=2)  # (V, R) unknown samples per ray
+    weight = ray_template(pg.resolution_m, n_rays, range_m)[2]
+    per_ray = ((cells >= 0) * weight[None]).sum(axis=2)  # (V, R) unknown samples per ray
     window = in_view(bearings, 0.0).astype(float)  # FOV of yaw 0, rolled per yaw below
     # circular correlation: score[v, k] = sum_j per_ray[v, (k + j)] * window[j]
     score = np.real(
