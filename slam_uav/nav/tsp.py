@@ -54,6 +54,7 @@ from slam_uav.nav.cost_matrix import path_lengths, travel_costs
 from slam_uav.nav.gain_cache import GainCache
 from slam_uav.nav.info_gain import gain_at, unknown_holes
 from slam_uav.nav.planning_grid import PlanningGrid
+from slam_uav.nav.smooth_path import curvature_speed_caps, fillet_path
 from slam_uav.nav.target import TargetPlanner, follow_path
 from slam_uav.nav.viewpoints import Viewpoints, candidate_spots, cluster_viewpoints
 from slam_uav.types import VelocityCommand
@@ -124,6 +125,13 @@ class TspConfig(TargetConfig):
         3.0, gt=0.0, le=20.0, description="speed cap per m of clearance beyond the required"
     )
     decel_mps2: float = Field(0.6, gt=0.0, le=10.0, description="stop within the known-free run")
+    corner_radius_m: float = Field(
+        1.0, ge=0.0, le=10.0, description="largest radius of a rounded corner, m (0: sharp)"
+    )
+    lateral_accel_mps2: float = Field(
+        0.6, gt=0.0, le=10.0, description="speed on a curve of radius R: sqrt(this * R)"
+    )
+    path_step_m: float = Field(0.2, gt=0.01, le=2.0, description="spacing of the flown path")
 
 
 class TspPlanner(TargetPlanner):
@@ -147,6 +155,7 @@ class TspPlanner(TargetPlanner):
         self._pg: PlanningGrid | None = None
         self._pg_t = -math.inf
         self._goal_cells: np.ndarray | None = None  # global cells of the goal's cluster
+        self._caps: np.ndarray | None = None  # curvature speed caps along the planned path
 
     # ------------------------------------------------------------------ replanning
 
@@ -338,6 +347,18 @@ class TspPlanner(TargetPlanner):
                 self._fly_to(inp.t, pg, here, pick)
         super()._check(inp, here)
 
+    def _plan(self, pg: PlanningGrid, here: np.ndarray, target: np.ndarray) -> np.ndarray | None:
+        """Target's path (A* + shortcut) with its corners rounded (:mod:`smooth_path`), and
+        the curvature's speed caps along it."""
+        corners = super()._plan(pg, here, target)
+        cfg = self.cfg
+        if corners is None or cfg.corner_radius_m <= 0.0:
+            self._caps = None if corners is None else np.full(len(corners), np.inf)
+            return corners
+        path, radius = fillet_path(pg, here, corners, cfg.corner_radius_m, cfg.path_step_m)
+        self._caps = curvature_speed_caps(path, radius, cfg.lateral_accel_mps2, cfg.decel_mps2)
+        return path
+
     def _candidates(self, pg: PlanningGrid) -> np.ndarray:
         """Target's goal check keeps the goal (this planner judges it by its gain)."""
         return np.zeros((0, 2)) if self.goal is None else self.goal[None, :].copy()
@@ -356,6 +377,8 @@ class TspPlanner(TargetPlanner):
         rest = np.diff(np.vstack([here, self.path]), axis=0)
         dist_goal = float(np.hypot(*rest.T).sum())
         speed = min(cfg.max_speed_mps, 0.8 * dist_goal + 0.05)
+        if self._caps is not None and 0 < len(self.path) <= len(self._caps):
+            speed = min(speed, float(self._caps[len(self._caps) - len(self.path)]))
         pg = self._pg
         if pg is None:
             return speed
