@@ -122,6 +122,36 @@ class UwbConfig(Section):
     max_range_m: float = Field(40.0, gt=0.0, le=500.0)
 
 
+class CommsConfig(Section):
+    """The radio link between vehicles (sim/radio.py), an indoor 2.4 GHz Wi-Fi link.
+
+    A message reaches a teammate when the link budget closes: a log-distance path loss with
+    ``path_loss_exponent`` plus ``wall_attenuation`` dB per wall the straight line crosses
+    (the COST 231 multi-wall model) must stay within the budget that ``range_m`` spends in
+    line of sight, so ``k`` walls shrink the range to ``range_m * 10 ** (-k * W / (10 n))``.
+    Defaults: ITU-R P.1238's office distance power loss coefficient N = 30 (n = 3); 3-7 dB
+    per light internal wall at 2.4 GHz (COST 231 final report ch. 4.7, ITU-R P.2040), 5 here;
+    40 m line-of-sight indoor range (802.11n with an omni antenna in an office); 5 ms latency
+    (one-hop Wi-Fi); 1 % packet loss after retries; 6 Mbit/s (802.11g's lowest OFDM rate,
+    what a loaded link reliably gives).
+    """
+
+    range_m: float = Field(40.0, gt=0.0, le=10000.0, description="line-of-sight range, m")
+    wall_attenuation: float = Field(
+        5.0, ge=0.0, le=100.0, description="attenuation per wall crossed, dB"
+    )
+    path_loss_exponent: float = Field(3.0, ge=1.0, le=6.0, description="log-distance exponent")
+    latency_s: float = Field(0.005, ge=0.0, le=10.0, description="delay after transmission, s")
+    loss_probability: float = Field(0.01, ge=0.0, le=1.0, description="chance a message is lost")
+    bandwidth_bps: float = Field(6.0e6, gt=0.0, le=1.0e10, description="air rate, bit/s")
+    queue_limit_bytes: int = Field(
+        1 << 20,
+        ge=1,
+        le=1 << 34,
+        description="a message that does not fit in the send queue is dropped (tail drop)",
+    )
+
+
 class SonarConfig(Section):
     rate_hz: float = Field(20.0, gt=0.0, le=240.0)
     range_min_m: float = Field(0.03, ge=0.0)
@@ -581,6 +611,7 @@ class Config(Section):
     controller: ControllerConfig = Field(default_factory=ControllerConfig)
     lidar: LidarConfig = Field(default_factory=LidarConfig)
     uwb: UwbConfig = Field(default_factory=UwbConfig)
+    comms: CommsConfig = Field(default_factory=CommsConfig)
     sonar: SonarConfig = Field(default_factory=SonarConfig)
     imu: ImuConfig = Field(default_factory=ImuConfig)
     mission: MissionConfig = Field(default_factory=MissionConfig)

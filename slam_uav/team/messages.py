@@ -1,0 +1,113 @@
+"""What teammates tell each other, as the bytes the radio carries.
+
+Three kinds, each a frozen dataclass with :meth:`to_bytes` and read back by :func:`decode`:
+
+* :class:`StateReport` — where a vehicle is (its estimate) and the goal it has claimed;
+* :class:`KeyframeScan` — one keyframe's scan with the pose it was integrated at (map sharing
+  sends scans, not grids, so that a receiver can re-integrate them when poses improve);
+* :class:`PoseCorrections` — new poses of earlier keyframes after the sender's graph
+  re-optimised.
+
+Layout: one tag byte, a little-endian ``struct`` header, then the arrays' raw bytes (ranges
+as float32, 4 bytes a beam: what a LIDAR driver sends; poses as float64). Frames: the shared
+(UWB anchor) world frame, m / rad; times are sim s.
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+
+import numpy as np
+
+_STATE = struct.Struct("<BHdddd?dd")  # tag, vehicle, t, x, y, yaw, has goal, goal x, y
+_SCAN = struct.Struct("<BHIddddfffI")  # tag, vehicle, keyframe, t, x, y, yaw, angle0, step, max, n
+_CORR = struct.Struct("<BHI")  # tag, vehicle, count
+TAG_STATE, TAG_SCAN, TAG_CORRECTIONS = 1, 2, 3
+
+
+@dataclass(frozen=True)
+class StateReport:
+    vehicle: int
+    t: float
+    pose_xyyaw: tuple[float, float, float]
+    goal_xy: tuple[float, float] | None
+
+    def to_bytes(self) -> bytes:
+        goal = self.goal_xy if self.goal_xy is not None else (0.0, 0.0)
+        return _STATE.pack(
+            TAG_STATE, self.vehicle, self.t, *self.pose_xyyaw, self.goal_xy is not None, *goal
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class KeyframeScan:
+    vehicle: int
+    keyframe: int
+    t: float
+    pose_xyyaw: tuple[float, float, float]
+    angle_min_rad: float
+    angle_increment_rad: float
+    range_max_m: float
+    ranges_m: np.ndarray  # (N,) float32; inf or nan: no return
+
+    def to_bytes(self) -> bytes:
+        ranges = np.ascontiguousarray(self.ranges_m, dtype="<f4")
+        head = _SCAN.pack(
+            TAG_SCAN,
+            self.vehicle,
+            self.keyframe,
+            self.t,
+            *self.pose_xyyaw,
+            self.angle_min_rad,
+            self.angle_increment_rad,
+            self.range_max_m,
+            len(ranges),
+        )
+        return head + ranges.tobytes()
+
+
+@dataclass(frozen=True, eq=False)
+class PoseCorrections:
+    vehicle: int
+    keyframes: np.ndarray  # (K,) int
+    poses_xyyaw: np.ndarray  # (K, 3) float
+
+    def to_bytes(self) -> bytes:
+        ids = np.ascontiguousarray(self.keyframes, dtype="<u4")
+        poses = np.ascontiguousarray(self.poses_xyyaw, dtype="<f8").reshape(-1, 3)
+        if len(ids) != len(poses):
+            raise ValueError("one pose per keyframe")
+        return _CORR.pack(TAG_CORRECTIONS, self.vehicle, len(ids)) + ids.tobytes() + poses.tobytes()
+
+
+Message = StateReport | KeyframeScan | PoseCorrections
+
+
+def decode(payload: bytes) -> Message:
+    """The message ``payload`` holds; ValueError if it is not one."""
+    if not payload:
+        raise ValueError("empty message")
+    tag = payload[0]
+    try:
+        if tag == TAG_STATE and len(payload) == _STATE.size:
+            _, vehicle, t, x, y, yaw, has_goal, gx, gy = _STATE.unpack(payload)
+            return StateReport(vehicle, t, (x, y, yaw), (gx, gy) if has_goal else None)
+        if tag == TAG_SCAN:
+            fields = _SCAN.unpack_from(payload)
+            n = fields[-1]
+            ranges = np.frombuffer(payload, dtype="<f4", count=n, offset=_SCAN.size)
+            if len(payload) != _SCAN.size + 4 * n:
+                raise ValueError("scan length does not match its beam count")
+            _, vehicle, keyframe, t, x, y, yaw, a0, step, rmax, _ = fields
+            return KeyframeScan(vehicle, keyframe, t, (x, y, yaw), a0, step, rmax, ranges.copy())
+        if tag == TAG_CORRECTIONS:
+            _, vehicle, k = _CORR.unpack_from(payload)
+            if len(payload) != _CORR.size + 4 * k + 24 * k:
+                raise ValueError("corrections length does not match their count")
+            ids = np.frombuffer(payload, dtype="<u4", count=k, offset=_CORR.size)
+            poses = np.frombuffer(payload, dtype="<f8", count=3 * k, offset=_CORR.size + 4 * k)
+            return PoseCorrections(vehicle, ids.astype(np.int64), poses.reshape(k, 3).copy())
+    except struct.error as exc:
+        raise ValueError(f"truncated message: {exc}") from None
+    raise ValueError(f"not a team message (tag {tag}, {len(payload)} bytes)")

@@ -1,0 +1,48 @@
+"""Team messages survive the trip through bytes, and their sizes are what the radio counts."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from slam_uav.team.messages import KeyframeScan, PoseCorrections, StateReport, decode
+
+
+@pytest.mark.parametrize("goal", [None, (3.5, -2.25)])
+def test_state_report_round_trip(goal):
+    msg = StateReport(3, 12.345, (1.0, -2.0, 0.5), goal)
+    back = decode(msg.to_bytes())
+    assert back == msg
+
+
+def test_keyframe_scan_round_trip_and_size():
+    rng = np.random.default_rng(0)
+    ranges = rng.uniform(0.1, 30.0, 1081).astype(np.float32)
+    ranges[::50] = np.inf
+    msg = KeyframeScan(1, 77, 40.5, (2.0, 3.0, -1.0), -2.356, 0.004363, 30.0, ranges)
+    data = msg.to_bytes()
+    assert len(data) < 4 * 1081 + 64  # float32 beams and a small header
+    back = decode(data)
+    assert (back.vehicle, back.keyframe, back.t, back.pose_xyyaw) == (1, 77, 40.5, (2.0, 3.0, -1.0))
+    assert back.angle_increment_rad == pytest.approx(0.004363)
+    assert np.array_equal(back.ranges_m, ranges)
+
+
+def test_pose_corrections_round_trip():
+    ids = np.array([3, 4, 9])
+    poses = np.array([[1.0, 2.0, 0.1], [1.5, 2.0, 0.2], [-3.0, 0.25, 3.0]])
+    back = decode(PoseCorrections(2, ids, poses).to_bytes())
+    assert back.vehicle == 2 and back.keyframes.tolist() == [3, 4, 9]
+    assert np.array_equal(back.poses_xyyaw, poses)
+
+
+@pytest.mark.parametrize("payload", [b"", b"\x09abc", b"\x01short", b"\x02" + b"\x00" * 10])
+def test_garbage_is_refused(payload):
+    with pytest.raises(ValueError):
+        decode(payload)
+
+
+def test_truncated_scan_is_refused():
+    msg = KeyframeScan(0, 1, 0.0, (0.0, 0.0, 0.0), 0.0, 0.01, 30.0, np.ones(10, np.float32))
+    with pytest.raises(ValueError):
+        decode(msg.to_bytes()[:-4])
