@@ -3,13 +3,14 @@
 Three kinds, each a frozen dataclass with :meth:`to_bytes` and read back by :func:`decode`:
 
 * :class:`StateReport` — where a vehicle is (its estimate) and the goal it has claimed;
-* :class:`KeyframeScan` — one keyframe's scan with the pose it was integrated at (map sharing
+* :class:`KeyframeScan` — one keyframe's scan (its returns in the body frame, as the
+  estimator keeps them for its own rebuilds) with the pose it was integrated at (map sharing
   sends scans, not grids, so that a receiver can re-integrate them when poses improve);
 * :class:`PoseCorrections` — new poses of earlier keyframes after the sender's graph
   re-optimised.
 
-Layout: one tag byte, a little-endian ``struct`` header, then the arrays' raw bytes (ranges
-as float32, 4 bytes a beam: what a LIDAR driver sends; poses as float64). Frames: the shared
+Layout: one tag byte, a little-endian ``struct`` header, then the arrays' raw bytes (scan
+points as float32 pairs, 8 bytes a return; poses as float64). Frames: the shared
 (UWB anchor) world frame, m / rad; times are sim s.
 """
 
@@ -21,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 _STATE = struct.Struct("<BHdddd?dd")  # tag, vehicle, t, x, y, yaw, has goal, goal x, y
-_SCAN = struct.Struct("<BHIddddfffI")  # tag, vehicle, keyframe, t, x, y, yaw, angle0, step, max, n
+_SCAN = struct.Struct("<BHIddddI")  # tag, vehicle, keyframe, t, x, y, yaw, points
 _CORR = struct.Struct("<BHI")  # tag, vehicle, count
 TAG_STATE, TAG_SCAN, TAG_CORRECTIONS = 1, 2, 3
 
@@ -46,25 +47,12 @@ class KeyframeScan:
     keyframe: int
     t: float
     pose_xyyaw: tuple[float, float, float]
-    angle_min_rad: float
-    angle_increment_rad: float
-    range_max_m: float
-    ranges_m: np.ndarray  # (N,) float32; inf or nan: no return
+    points_body_xy: np.ndarray  # (N, 2) returns in the body frame, m (float32 on the air)
 
     def to_bytes(self) -> bytes:
-        ranges = np.ascontiguousarray(self.ranges_m, dtype="<f4")
-        head = _SCAN.pack(
-            TAG_SCAN,
-            self.vehicle,
-            self.keyframe,
-            self.t,
-            *self.pose_xyyaw,
-            self.angle_min_rad,
-            self.angle_increment_rad,
-            self.range_max_m,
-            len(ranges),
-        )
-        return head + ranges.tobytes()
+        pts = np.ascontiguousarray(self.points_body_xy, dtype="<f4").reshape(-1, 2)
+        head = _SCAN.pack(TAG_SCAN, self.vehicle, self.keyframe, self.t, *self.pose_xyyaw, len(pts))
+        return head + pts.tobytes()
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,13 +82,11 @@ def decode(payload: bytes) -> Message:
             _, vehicle, t, x, y, yaw, has_goal, gx, gy = _STATE.unpack(payload)
             return StateReport(vehicle, t, (x, y, yaw), (gx, gy) if has_goal else None)
         if tag == TAG_SCAN:
-            fields = _SCAN.unpack_from(payload)
-            n = fields[-1]
-            ranges = np.frombuffer(payload, dtype="<f4", count=n, offset=_SCAN.size)
-            if len(payload) != _SCAN.size + 4 * n:
-                raise ValueError("scan length does not match its beam count")
-            _, vehicle, keyframe, t, x, y, yaw, a0, step, rmax, _ = fields
-            return KeyframeScan(vehicle, keyframe, t, (x, y, yaw), a0, step, rmax, ranges.copy())
+            _, vehicle, keyframe, t, x, y, yaw, n = _SCAN.unpack_from(payload)
+            if len(payload) != _SCAN.size + 8 * n:
+                raise ValueError("scan length does not match its point count")
+            pts = np.frombuffer(payload, dtype="<f4", count=2 * n, offset=_SCAN.size)
+            return KeyframeScan(vehicle, keyframe, t, (x, y, yaw), pts.reshape(n, 2).copy())
         if tag == TAG_CORRECTIONS:
             _, vehicle, k = _CORR.unpack_from(payload)
             if len(payload) != _CORR.size + 4 * k + 24 * k:

@@ -17,15 +17,13 @@ def test_state_report_round_trip(goal):
 
 def test_keyframe_scan_round_trip_and_size():
     rng = np.random.default_rng(0)
-    ranges = rng.uniform(0.1, 30.0, 1081).astype(np.float32)
-    ranges[::50] = np.inf
-    msg = KeyframeScan(1, 77, 40.5, (2.0, 3.0, -1.0), -2.356, 0.004363, 30.0, ranges)
+    pts = rng.uniform(-30.0, 30.0, (700, 2)).astype(np.float32)
+    msg = KeyframeScan(1, 77, 40.5, (2.0, 3.0, -1.0), pts)
     data = msg.to_bytes()
-    assert len(data) < 4 * 1081 + 64  # float32 beams and a small header
+    assert len(data) < 8 * 700 + 64  # float32 pairs and a small header
     back = decode(data)
     assert (back.vehicle, back.keyframe, back.t, back.pose_xyyaw) == (1, 77, 40.5, (2.0, 3.0, -1.0))
-    assert back.angle_increment_rad == pytest.approx(0.004363)
-    assert np.array_equal(back.ranges_m, ranges)
+    assert np.array_equal(back.points_body_xy, pts)
 
 
 def test_pose_corrections_round_trip():
@@ -43,6 +41,6 @@ def test_garbage_is_refused(payload):
 
 
 def test_truncated_scan_is_refused():
-    msg = KeyframeScan(0, 1, 0.0, (0.0, 0.0, 0.0), 0.0, 0.01, 30.0, np.ones(10, np.float32))
+    msg = KeyframeScan(0, 1, 0.0, (0.0, 0.0, 0.0), np.ones((10, 2), np.float32))
     with pytest.raises(ValueError):
         decode(msg.to_bytes()[:-4])
