@@ -6,8 +6,9 @@ second, replans and replan time) in the last columns. The Markdown table gives, 
 algorithm, the completion rate, mean ± sample standard deviation of distance (true path, m) and
 time (sim s) over the runs, coverage, collisions, stops and ATE, beside the paper's own Tables
 1 and 2 (Oral, Turgut, Arikan 2020: means and standard deviations over ten start positions in
-Gazebo), then T_95 (mean ± sd over the runs that reached 95 % coverage, and how many did),
-replans and the replan time.
+Gazebo), then T_90 and T_95 (mean ± sd over the runs that reached 90 / 95 % coverage, and how
+many did), the final coverage per metre flown and per second (in %), replans and the replan
+time.
 
 Rows and table text only: the files are written by :mod:`slam_uav.bench.files`.
 """
@@ -85,11 +86,12 @@ def _mean_sd(values: list[float], digits: int = 1) -> str:
 TABLE_NOTE = (
     "Distance = true path length (m), time = sim s to the end of the run; mean ± sample "
     "std over all runs of that algorithm (completed or not). Paper: Tables 1-2 of Oral et "
-    "al. (2020), mean ± std over 10 starts. T_95 = sim s until the live map first covered "
-    "95 % of the reachable free area (sampled every mission.coverage_period_s): mean ± std "
-    "over the runs that reached it, (reached/runs) after it. Replans: mean ± std over the "
-    "runs; replan ms = median over the runs of each run's median / 95th percentile replan "
-    "time; – for a planner that does not replan.\n\n"
+    "al. (2020), mean ± std over 10 starts. T_90 / T_95 = sim s until the live map first "
+    "covered 90 / 95 % of the reachable free area (sampled every mission.coverage_period_s): "
+    "mean ± std over the runs that reached it, (reached/runs) after it. Coverage %/m and "
+    "%/s: the final coverage per metre flown and per second of the run, in %. Replans: mean "
+    "± std over the runs; replan ms = median over the runs of each run's median / 95th "
+    "percentile replan time; – for a planner that does not replan.\n\n"
 )
 
 
@@ -110,9 +112,9 @@ def table_markdown(rows: list[dict[str, Any]], commit: str | None) -> str:
         )
         out.write(
             "| algorithm | completed | distance m | time s | paper distance m | paper time s |"
-            " final coverage | collisions | stops | ATE m | how runs ended | T_95 s | replans |"
-            " replan ms median / p95 |\n"
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+            " final coverage | collisions | stops | ATE m | how runs ended | T_90 s | T_95 s |"
+            " coverage %/m | coverage %/s | replans | replan ms median / p95 |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
         )
         for nav, nr in _by_algorithm(wr):
             out.write(_algorithm_line(world, nav, nr))
@@ -151,7 +153,9 @@ def _algorithm_line(world: str, nav: str, nr: list[dict[str, Any]]) -> str:
         f"{sum(int(r['collisions'] or 0) for r in nr)} | "
         f"{_mean_sd([r['stops'] for r in nr])} | "
         f"{_mean_sd([r['ate_rmse_m'] for r in nr], 3)} | {ended} | "
-        f"{_reached(nr, 't95_s')} | {_replans(nr)} | {_replan_ms(nr)} |\n"
+        f"{_reached(nr, 't90_s')} | {_reached(nr, 't95_s')} | "
+        f"{_percent(nr, 'coverage_per_m')} | {_percent(nr, 'coverage_per_s')} | "
+        f"{_replans(nr)} | {_replan_ms(nr)} |\n"
     )
 
 
@@ -160,6 +164,12 @@ def _reached(rows: list[dict[str, Any]], key: str) -> str:
     times = [r.get(key) for r in rows if r.get(key) is not None]
     text = _mean_sd(times) if times else "–"
     return f"{text} ({len(times)}/{len(rows)})"
+
+
+def _percent(rows: list[dict[str, Any]], key: str) -> str:
+    """Mean ± sd of a coverage rate ``key`` (fraction per m or per s) in percent."""
+    values = [100.0 * r[key] for r in rows if r.get(key) is not None]
+    return _mean_sd(values, 2) if values else "–"
 
 
 def _replans(rows: list[dict[str, Any]]) -> str:

@@ -34,7 +34,7 @@ def test_new_columns_are_appended_after_the_existing_ones():
     assert nav_bench.CSV_FIELDS == OLD_FIELDS + NEW_FIELDS
 
 
-def test_rows_hold_the_metrics_and_the_table_shows_t95_and_replan_time():
+def test_rows_hold_the_metrics_and_the_table_shows_them():
     target = {"replans": 12, "replan_ms_median": 2.0, "replan_ms_p95": 8.0}
     runs = [
         run("target", 0, 30.0, target),
@@ -49,12 +49,21 @@ def test_rows_hold_the_metrics_and_the_table_shows_t95_and_replan_time():
     assert set(NEW_FIELDS) <= set(rows[0])
     table = nav_bench.table_markdown(rows, "abc")
     header = next(line for line in table.splitlines() if line.startswith("| algorithm |"))
-    assert header.endswith("| how runs ended | T_95 s | replans | replan ms median / p95 |")
+    assert header.endswith(
+        "| how runs ended | T_90 s | T_95 s | coverage %/m | coverage %/s | replans |"
+        " replan ms median / p95 |"
+    )
     lines = {line.split(" | ")[0]: line for line in table.splitlines() if line.startswith("| ")}
     # T_95: mean ± sd over the two runs that reached it, and how many did
-    assert lines["| target-based"].endswith("| 35.0 ± 7.1 (2/3) | 12.0 ± 2.0 | 2.0 / 8.0 |")
-    assert lines["| wall following"].endswith("| – (0/1) | – | – |")
-    assert lines["| tsp"].endswith("| 25.0 (1/1) | 3.0 | 5.0 / 6.0 |")  # a new planner is listed
+    # coverage per m: 9.6, 9.6 and 6.0 %; per s 1.92 % in each
+    assert lines["| target-based"].endswith(
+        "| 20.0 ± 0.0 (2/3) | 35.0 ± 7.1 (2/3) | 8.40 ± 2.08 | 1.92 ± 0.00 | 12.0 ± 2.0 |"
+        " 2.0 / 8.0 |"
+    )
+    assert lines["| wall following"].endswith("| – (0/1) | – (0/1) | 6.00 | 1.92 | – | – |")
+    assert lines["| tsp"].endswith(  # a new planner is listed
+        "| 20.0 (1/1) | 25.0 (1/1) | 9.60 | 1.92 | 3.0 | 5.0 / 6.0 |"
+    )
 
 
 def test_a_run_stored_before_the_keys_existed_gets_them_computed():
