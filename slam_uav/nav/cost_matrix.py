@@ -41,12 +41,7 @@ def lattice_graph(flyable: np.ndarray) -> tuple[sparse.csr_matrix, np.ndarray]:
         src.append(node[rows, cols])
         dst.append(node[rows + dr, cols + dc])
         w.append(np.full(len(rows), math.sqrt(2.0) if dr and dc else 1.0))
-    s, d, ww = np.concatenate(src), np.concatenate(dst), np.concatenate(w)
-    n = int(flyable.sum())
-    g = sparse.csr_matrix(
-        (np.concatenate((ww, ww)), (np.concatenate((s, d)), np.concatenate((d, s)))), shape=(n, n)
-    )
-    return g, node
+    return _both_ways(src, dst, w, int(flyable.sum())), node
 
 
 def _shifted(mask: np.ndarray, r: int, c: int, dr: int, dc: int) -> np.ndarray:
@@ -96,12 +91,15 @@ def coarse_graph(flyable: np.ndarray, factor: int) -> tuple[sparse.csr_matrix, n
         src.append(node[rows, c0])
         dst.append(node[rows + dr, c0 + dc])
         w.append(np.full(len(rows), length))
+    return _both_ways(src, dst, w, int(used.sum())), node
+
+
+def _both_ways(src: list, dst: list, w: list, n: int) -> sparse.csr_matrix:
+    """The (n, n) graph holding every move of the lists in both directions."""
     s, d, ww = np.concatenate(src), np.concatenate(dst), np.concatenate(w)
-    n = int(used.sum())
-    g = sparse.csr_matrix(
+    return sparse.csr_matrix(
         (np.concatenate((ww, ww)), (np.concatenate((s, d)), np.concatenate((d, s)))), shape=(n, n)
     )
-    return g, node
 
 
 def path_lengths(

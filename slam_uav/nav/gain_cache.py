@@ -19,7 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from slam_uav.nav.info_gain import best_yaw_gain, window_reach
+from slam_uav.nav.clusters import LatticeState
+from slam_uav.nav.info_gain import best_yaw_gain, lattice_code, window_reach
 from slam_uav.nav.planning_grid import PlanningGrid
 
 BATCH = 128
@@ -39,8 +40,8 @@ class GainCache:
     def reset(self) -> None:
         self._ref: tuple[float, float] | None = None
         self._res = 0.0
-        self._code: np.ndarray | None = None  # previous lattice codes
-        self._offset = (0, 0)  # global index of the previous codes' cell (0, 0)
+        self._prev: LatticeState | None = None  # the previous lattice's codes
+        self._offset = (0, 0)  # global index of the current lattice's cell (0, 0)
         self._values: dict[tuple[int, int], tuple[float, int]] = {}
 
     def gains(
@@ -78,19 +79,16 @@ class GainCache:
         if max(abs(shift[0] - offset[0]), abs(shift[1] - offset[1])) > 1e-6:
             self.reset()  # the lattice moved by a fraction of a cell: nothing lines up
             self._ref, self._res, offset = pg.origin_xy_m, pg.resolution_m, (0, 0)
-        code = lattice_code(pg, holes)
-        if self._code is not None and self._values:
-            self._drop_changed(code, offset, window_reach(pg, self.range_m))
-        self._code, self._offset = code, offset
+        new = LatticeState(lattice_code(pg, holes), offset)
+        if self._prev is not None and self._values:
+            self._drop_changed(self._prev, new, window_reach(pg, self.range_m))
+        self._prev, self._offset = new, offset
 
-    def _drop_changed(self, code: np.ndarray, offset: tuple[int, int], reach: int) -> None:
-        old_r, old_c = self._offset
-        r0, c0 = min(old_r, offset[0]), min(old_c, offset[1])
-        r1 = max(old_r + self._code.shape[0], offset[0] + code.shape[0])
-        c1 = max(old_c + self._code.shape[1], offset[1] + code.shape[1])
-        changed = _placed(self._code, self._offset, r0, c0, r1, c1) != _placed(
-            code, offset, r0, c0, r1, c1
-        )
+    def _drop_changed(self, old: LatticeState, new: LatticeState, reach: int) -> None:
+        a, b = old.bounds(), new.bounds()
+        r0, c0 = min(a[0], b[0]), min(a[1], b[1])
+        r1, c1 = max(a[2], b[2]), max(a[3], b[3])
+        changed = old.window(r0, c0, r1, c1) != new.window(r0, c0, r1, c1)
         table = np.zeros((r1 - r0 + 1, c1 - c0 + 1), dtype=np.int64)
         table[1:, 1:] = changed.cumsum(axis=0).cumsum(axis=1)
         keys = np.array(list(self._values), dtype=np.int64).reshape(-1, 2) - (r0, c0)
@@ -105,23 +103,3 @@ class GainCache:
         stale = np.flatnonzero(n_changed > 0)
         for k in stale.tolist():
             del self._values[(int(keys[k, 0] + r0), int(keys[k, 1] + c0))]
-
-
-def lattice_code(pg: PlanningGrid, holes: np.ndarray | None) -> np.ndarray:
-    """One int8 per lattice cell: 0 unknown, 1 free, 2 occupied, 3 an unknown hole (what a
-    viewpoint's gain depends on; outside the lattice counts as 0)."""
-    code = pg.occupied.astype(np.int8) * 2 + pg.free
-    if holes is not None:
-        code = code + 3 * (holes & pg.unknown)
-    return code.astype(np.int8)
-
-
-def _placed(
-    code: np.ndarray, offset: tuple[int, int], r0: int, c0: int, r1: int, c1: int
-) -> np.ndarray:
-    """``code`` (its cell (0, 0) at global ``offset``) in the global window [r0, r1) x [c0, c1),
-    0 (unknown) outside it."""
-    out = np.zeros((r1 - r0, c1 - c0), dtype=np.int8)
-    a, b = offset[0] - r0, offset[1] - c0
-    out[a : a + code.shape[0], b : b + code.shape[1]] = code
-    return out

@@ -75,11 +75,7 @@ def ray_cells(
     bearings = np.arange(n_rays) * (2.0 * math.pi / n_rays)
     drow, dcol, _ = ray_template(pg.resolution_m, n_rays, range_m)
     reach = window_reach(pg, range_m)
-    # one int8 code per padded cell (2 occupied, 1 free, 0 unknown): one flat gather
-    code = pg.occupied.astype(np.int8) * 2 + pg.free
-    if ignore is not None:
-        code = code + 3 * (ignore & pg.unknown)
-    code = np.pad(code, reach).ravel()
+    code = np.pad(lattice_code(pg, ignore), reach).ravel()  # one flat gather
     width = pg.shape[1] + 2 * reach
     vr, vc = pg.cell_of(pts)
     vr, vc = np.clip(vr, 0, pg.shape[0] - 1), np.clip(vc, 0, pg.shape[1] - 1)
@@ -91,6 +87,15 @@ def ray_cells(
     side = 2 * reach + 1
     local = (drow + reach) * side + (dcol + reach)
     return np.where(unk & ~blocked, local[None], -1), bearings
+
+
+def lattice_code(pg: PlanningGrid, holes: np.ndarray | None) -> np.ndarray:
+    """One int8 per lattice cell: 0 unknown, 1 free, 2 occupied, 3 an unknown hole (all a
+    viewpoint's gain depends on; outside the lattice counts as 0)."""
+    code = pg.occupied.astype(np.int8) * 2 + pg.free
+    if holes is not None:
+        code = code + 3 * (holes & pg.unknown)
+    return code.astype(np.int8)
 
 
 def unknown_holes(pg: PlanningGrid, min_cells: int) -> np.ndarray:

@@ -154,6 +154,8 @@ class TspPlanner(TargetPlanner):
         self.replan_ms: list[float] = []
         self._pg: PlanningGrid | None = None
         self._pg_t = -math.inf
+        self._holes_of: PlanningGrid | None = None
+        self._holes_mask = np.zeros((0, 0), dtype=bool)
         self._goal_cells: np.ndarray | None = None  # global cells of the goal's cluster
         self._caps: np.ndarray | None = None  # curvature speed caps along the planned path
 
@@ -259,8 +261,12 @@ class TspPlanner(TargetPlanner):
         self._unreachable_xy = np.array(unreachable).reshape(-1, 2)
 
     def _holes(self, pg: PlanningGrid) -> np.ndarray:
-        """Unknown specks not counted as gain (see ``gain_min_unknown_m2``)."""
-        return unknown_holes(pg, max(1, round(self.cfg.gain_min_unknown_m2 / pg.resolution_m**2)))
+        """Unknown specks not counted as gain (see ``gain_min_unknown_m2``), once per lattice
+        (a check asks for them for the goal's gain and again for the replan)."""
+        if self._holes_of is not pg:
+            cells = max(1, round(self.cfg.gain_min_unknown_m2 / pg.resolution_m**2))
+            self._holes_of, self._holes_mask = pg, unknown_holes(pg, cells)
+        return self._holes_mask
 
     def _tour(
         self, pg: PlanningGrid, here: np.ndarray, yaw: float, live: list[int], kept: int | None
@@ -353,7 +359,7 @@ class TspPlanner(TargetPlanner):
         corners = super()._plan(pg, here, target)
         cfg = self.cfg
         if corners is None or cfg.corner_radius_m <= 0.0:
-            self._caps = None if corners is None else np.full(len(corners), np.inf)
+            self._caps = None
             return corners
         path, radius = fillet_path(pg, here, corners, cfg.corner_radius_m, cfg.path_step_m)
         self._caps = curvature_speed_caps(path, radius, cfg.lateral_accel_mps2, cfg.decel_mps2)
