@@ -41,8 +41,8 @@ class Lidar:
     Beam directions are fixed unit vectors in the sensor's x-y plane (z = 0), rotated each
     scan by the sensor's full 3D orientation, so a tilted vehicle gets tilted beams that can
     hit the floor or ceiling. Rays run from ``origin + range_min * dir`` to
-    ``origin + range_max * dir`` and ignore the vehicle's collision group
-    (:data:`SENSOR_RAY_MASK`). Ranges get Gaussian noise and are clipped to
+    ``origin + range_max * dir`` and ignore the vehicle's own collision group (``ray_mask``,
+    default :data:`SENSOR_RAY_MASK`: vehicle 0's). Ranges get Gaussian noise and are clipped to
     ``[range_min, range_max]``; beams without a return are ``inf`` (noise never creates or
     removes a return). An obstacle closer than ``range_min`` is not seen (like the real
     scanner, which flags such beams invalid).
@@ -53,7 +53,13 @@ class Lidar:
         rng: the run's generator; exactly ``cfg.beams`` normal draws are taken per scan.
     """
 
-    def __init__(self, client_id: int, cfg: LidarConfig, rng: np.random.Generator) -> None:
+    def __init__(
+        self,
+        client_id: int,
+        cfg: LidarConfig,
+        rng: np.random.Generator,
+        ray_mask: int = SENSOR_RAY_MASK,
+    ) -> None:
         if not 1 <= cfg.beams <= MAX_RAYS_PER_BATCH:
             raise ValueError(
                 f"lidar beams must be in [1, {MAX_RAYS_PER_BATCH}] (one pybullet ray batch), "
@@ -88,14 +94,22 @@ class Lidar:
         else:
             self._segments = ((self._rmin, self._rmax, 1.0),)
         self._threads = int(cfg.ray_threads)
+        self.ray_mask = int(ray_mask)
 
     @property
     def config(self) -> LidarConfig:
         return self._cfg
 
-    def cast(self, origin_world: np.ndarray, rotation_world_from_sensor: np.ndarray) -> np.ndarray:
+    def cast(
+        self,
+        origin_world: np.ndarray,
+        rotation_world_from_sensor: np.ndarray,
+        ray_mask: int | None = None,
+    ) -> np.ndarray:
         """Noise-free ranges, m, for a sensor at ``origin_world`` (3,) with orientation
-        ``rotation_world_from_sensor`` (3x3); ``inf`` where nothing is within range."""
+        ``rotation_world_from_sensor`` (3x3); ``inf`` where nothing is within range. The rays
+        ignore the collision groups outside ``ray_mask`` (default: this scanner's own)."""
+        mask = self.ray_mask if ray_mask is None else int(ray_mask)
         o = np.asarray(origin_world, dtype=float).reshape(3)
         rot = np.asarray(rotation_world_from_sensor, dtype=float).reshape(3, 3)
         d = self.directions_sensor @ rot.T  # (beams, 3) in the world frame
@@ -111,7 +125,7 @@ class Lidar:
                 o + near * dirs,
                 o + far * dirs,
                 numThreads=self._threads,
-                collisionFilterMask=SENSOR_RAY_MASK,
+                collisionFilterMask=mask,
                 physicsClientId=self._client,
             )
             n = len(dirs)

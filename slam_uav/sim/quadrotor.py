@@ -26,7 +26,7 @@ import pybullet as p
 from slam_uav.config import QuadrotorConfig
 from slam_uav.errors import UserError
 from slam_uav.sim.airframe import LIDAR_LINK, ROTOR_LINKS, SONAR_LINK, UWB_TAG_LINK
-from slam_uav.sim.collision_groups import VEHICLE_GROUP, VEHICLE_MASK
+from slam_uav.sim.collision_groups import VEHICLE_MASK, vehicle_group
 from slam_uav.types import GroundTruth
 
 
@@ -72,10 +72,13 @@ class Quadrotor:
         physics_hz: int,
         start_xyz: tuple[float, float, float],
         start_yaw_rad: float,
+        index: int = 0,
     ) -> None:
         self._client = client_id
         self._cfg = cfg
         self._dt = 1.0 / physics_hz
+        self.index = index
+        self.collision_group = vehicle_group(index)
         quat = p.getQuaternionFromEuler((0.0, 0.0, start_yaw_rad))
         self.body_id = p.loadURDF(
             str(urdf_path),
@@ -98,7 +101,7 @@ class Quadrotor:
                 physicsClientId=client_id,
             )
             p.setCollisionFilterGroupMask(
-                self.body_id, link, VEHICLE_GROUP, VEHICLE_MASK, physicsClientId=client_id
+                self.body_id, link, self.collision_group, VEHICLE_MASK, physicsClientId=client_id
             )
         info = p.getDynamicsInfo(self.body_id, -1, physicsClientId=client_id)
         spins = read_rotor_spins(urdf_path)

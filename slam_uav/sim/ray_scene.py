@@ -15,8 +15,11 @@ triangles, and the concave wall meshes of a large world (links ``walls_<ix>_<iy>
 :mod:`slam_uav.world.world_urdf`; ``getMeshData`` has no vertices for a concave mesh and prints
 ``?`` on stdout) the triangles of the OBJ file pybullet loaded them from. A scene of more than
 :data:`MAX_TRIANGLES_PER_MESH` triangles is split into several meshes (Bullet's quantized
-triangle BVH indexes at most 2**21 triangles per mesh). Only static bodies can be mirrored,
-and the vehicle is never in the copy, which is what the sensors' ray mask asks for anyway.
+triangle BVH indexes at most 2**21 triangles per mesh). Only static bodies are mirrored into
+the mesh. With several vehicles their airframes are in the scene too (:class:`AirframeCopies`:
+the vehicle URDF loaded once per vehicle, each in its vehicle's collision group, moved to the
+true poses before rays are cast), so a LIDAR sees its teammates and they block UWB lines of
+sight; a single vehicle needs no copy (its own rays pass through its airframe anyway).
 Frames: vertices are in the world frame, m.
 """
 
@@ -29,6 +32,7 @@ import numpy as np
 import pybullet as p
 from scipy.spatial import ConvexHull
 
+from slam_uav.sim.collision_groups import VEHICLE_MASK, vehicle_group
 from slam_uav.world.world_urdf import BOX_CORNERS, BOX_TRIANGLES, is_wall_mesh_link
 
 MAX_TRIANGLES_PER_MESH = 1 << 20
@@ -160,3 +164,37 @@ class RayScene:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+AirframePose = tuple[Sequence[float], Sequence[float]]
+"""A vehicle base's pose as pybullet gives it: position (3,) world m, quaternion xyzw."""
+
+
+class AirframeCopies:
+    """The vehicles' airframes in a ray-test client, posed by :meth:`move` before a cast.
+
+    Each copy is the vehicle URDF loaded as the physics loads it (inertial frame from the
+    file, so a base pose read from the physics client places the copy exactly) and put in its
+    vehicle's collision group, so vehicle ``i``'s rays (mask ``sensor_ray_mask(i)``) pass
+    through copy ``i`` and hit the others.
+    """
+
+    def __init__(self, client: int, urdf_path: str | Path, count: int) -> None:
+        self.client = client
+        self.body_ids: list[int] = []
+        for index in range(count):
+            body = p.loadURDF(
+                str(urdf_path), flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client
+            )
+            for link in range(-1, p.getNumJoints(body, physicsClientId=client)):
+                p.setCollisionFilterGroupMask(
+                    body, link, vehicle_group(index), VEHICLE_MASK, physicsClientId=client
+                )
+            self.body_ids.append(body)
+
+    def move(self, poses: Sequence[AirframePose]) -> None:
+        """Put every copy at its vehicle's base pose (one per vehicle, in order)."""
+        if len(poses) != len(self.body_ids):
+            raise ValueError(f"{len(poses)} poses for {len(self.body_ids)} airframes")
+        for body, (pos, quat) in zip(self.body_ids, poses, strict=True):
+            p.resetBasePositionAndOrientation(body, pos, quat, physicsClientId=self.client)

@@ -8,6 +8,10 @@ one ray-test thread) and the simulator collects the noise-free ranges when the s
 Range noise is still drawn in the simulator, in scan order, so a run's results do not depend
 on where the rays were cast (a test checks).
 
+With several vehicles one worker casts every vehicle's scans, in the order requested: the
+request carries the scanner's ray mask and every airframe's true pose at the scan, which the
+worker's :class:`~slam_uav.sim.ray_scene.AirframeCopies` take before the cast.
+
 The worker is a fresh interpreter (``python -m slam_uav.sim.ray_worker``) talking over two
 inherited pipes, not a ``multiprocessing`` child: that would re-run the caller's main script.
 """
@@ -25,7 +29,7 @@ import pybullet as p
 
 from slam_uav.config import LidarConfig
 from slam_uav.sim.lidar import Lidar
-from slam_uav.sim.ray_scene import RayScene
+from slam_uav.sim.ray_scene import AirframeCopies, AirframePose, RayScene
 from slam_uav.sim.world import load_world
 from slam_uav.world.world_spec import WorldSpec
 
@@ -33,7 +37,14 @@ from slam_uav.world.world_spec import WorldSpec
 class RayWorker:
     """Client side: :meth:`request` a cast, later :meth:`collect` its ranges, in order."""
 
-    def __init__(self, spec: WorldSpec, cfg: LidarConfig) -> None:
+    def __init__(
+        self,
+        spec: WorldSpec,
+        cfg: LidarConfig,
+        airframe_urdf: Path | None = None,
+        airframes: int = 0,
+    ) -> None:
+        """``airframes`` copies of ``airframe_urdf`` go into the worker's scene (0: none)."""
         to_child_r, to_child_w = os.pipe()
         from_child_r, from_child_w = os.pipe()
         env = dict(os.environ)
@@ -51,7 +62,7 @@ class RayWorker:
         self._recv = Connection(from_child_r, writable=False)
         self._ready = False  # the worker starts while the simulator sets itself up
         try:
-            self._send.send((spec, cfg))
+            self._send.send((spec, cfg, airframe_urdf, airframes))
         except BaseException:
             self.close()
             raise
@@ -67,12 +78,27 @@ class RayWorker:
             raise RuntimeError(f"the LIDAR ray worker sent {tag!r}, expected {kind!r}")
         return payload
 
-    def request(self, origin_world: np.ndarray, rotation_world_from_sensor: np.ndarray) -> None:
-        """Start casting a scan from this sensor pose (world frame, m; 3x3)."""
+    def request(
+        self,
+        origin_world: np.ndarray,
+        rotation_world_from_sensor: np.ndarray,
+        ray_mask: int | None = None,
+        airframe_poses: list[AirframePose] | None = None,
+    ) -> None:
+        """Start casting a scan from this sensor pose (world frame, m; 3x3), with the rays'
+        collision mask (None: the scanner's default) and the airframes' poses now (None
+        when the scene has no airframes)."""
         if not self._ready:
             self._expect("ready")
             self._ready = True
-        self._send.send((np.asarray(origin_world, float), np.asarray(rotation_world_from_sensor)))
+        self._send.send(
+            (
+                np.asarray(origin_world, float),
+                np.asarray(rotation_world_from_sensor),
+                ray_mask,
+                airframe_poses,
+            )
+        )
 
     def collect(self) -> np.ndarray:
         """Noise-free ranges (m, ``inf`` = no return) of the oldest requested cast."""
@@ -94,7 +120,7 @@ class RayWorker:
 def _serve(read_fd: int, write_fd: int) -> None:
     recv = Connection(read_fd, writable=False)
     send = Connection(write_fd, readable=False)
-    spec, cfg = recv.recv()
+    spec, cfg, airframe_urdf, n_airframes = recv.recv()
     try:
         client = p.connect(p.DIRECT)
         try:
@@ -102,6 +128,7 @@ def _serve(read_fd: int, write_fd: int) -> None:
             scene = RayScene(client, [world.body_id])
         finally:
             p.disconnect(client)
+        copies = AirframeCopies(scene.client, airframe_urdf, n_airframes) if n_airframes else None
         # one thread: the mission's process needs the other core
         lidar = Lidar(  # its generator is unused: cast() draws no noise
             scene.client, cfg.model_copy(update={"ray_threads": 1}), np.random.default_rng(0)
@@ -112,8 +139,10 @@ def _serve(read_fd: int, write_fd: int) -> None:
     send.send(("ready", None))
     try:
         while True:
-            origin, rotation = recv.recv()
-            send.send(("ranges", lidar.cast(origin, rotation)))
+            origin, rotation, mask, poses = recv.recv()
+            if copies is not None and poses is not None:
+                copies.move(poses)
+            send.send(("ranges", lidar.cast(origin, rotation, mask)))
     except (EOFError, BrokenPipeError):
         pass
     finally:

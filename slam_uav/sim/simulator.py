@@ -1,4 +1,4 @@
-"""The stepping loop: one pybullet client with a world, the quadrotor and its sensors.
+"""The stepping loop: one pybullet client with a world, the quadrotors and their sensors.
 
 The ray-cast sensors (LIDAR, UWB line of sight, sonar) test their rays in a
 :class:`~slam_uav.sim.ray_scene.RayScene` (the static world copied into one triangle mesh in
@@ -13,26 +13,34 @@ sensor messages that fell due on that step (each sensor at its own rate on the o
 clock) together with the true state, which the mission hands only to evaluation and the
 recording. All randomness comes from one generator seeded by the run's seed: each sensor gets
 its own child stream (``Generator.spawn``), so adding a sensor does not reshuffle the others.
+
+Several vehicles (``starts``: one world start per vehicle) fly in the same client, each a
+:class:`~slam_uav.sim.vehicle_rig.VehicleRig` (its airframe in its own collision group, its
+own sensors and streams: vehicle ``i`` takes the generator's ``i``-th ``spawn(4)``, so vehicle
+0 of a team draws exactly what a single vehicle draws). Their rays see each other: in the
+physics client directly, in the mesh ray scene through :class:`~slam_uav.sim.ray_scene.
+AirframeCopies` moved to the true poses of the step before any ray is cast. A contact with
+another airframe is named ``uav<j>``. :meth:`Simulator.step_all` returns one
+:class:`StepOutput` per vehicle; :meth:`Simulator.step` vehicle 0's.
 """
 
 from __future__ import annotations
 
 import math
-from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import pybullet as p
 
 from slam_uav.config import Config
-from slam_uav.sim.imu import Imu
-from slam_uav.sim.lidar import Lidar
-from slam_uav.sim.quadrotor import Quadrotor, quat_to_matrix
+from slam_uav.errors import UserError
+from slam_uav.sim.collision_groups import MAX_VEHICLES
+from slam_uav.sim.quadrotor import Quadrotor
 from slam_uav.sim.rate import RateTimer
-from slam_uav.sim.ray_scene import RayScene
+from slam_uav.sim.ray_scene import AirframeCopies, AirframePose, RayScene
 from slam_uav.sim.ray_worker import RayWorker
-from slam_uav.sim.sonar import Sonar
-from slam_uav.sim.uwb import UwbRadio
+from slam_uav.sim.vehicle_rig import SENSORS, VehicleRig
 from slam_uav.sim.world import load_world
 from slam_uav.types import Altitude, GroundTruth, ImuSample, LidarScan, UwbEpoch
 from slam_uav.world.world_spec import WorldSpec, worlds_dir
@@ -56,162 +64,184 @@ class StepOutput:
 
 
 class Simulator:
-    """Owns the pybullet client; use as a context manager or call :meth:`close`."""
+    """Owns the pybullet client; use as a context manager or call :meth:`close`.
 
-    def __init__(self, spec: WorldSpec, cfg: Config, start_index: int, seed: int) -> None:
-        spec.check_start(start_index)
+    ``start_index``: the world start of the one vehicle, or a sequence of starts, one per
+    vehicle (at most ``MAX_VEHICLES``, no start twice)."""
+
+    def __init__(
+        self, spec: WorldSpec, cfg: Config, start_index: int | Sequence[int], seed: int
+    ) -> None:
+        starts = [start_index] if isinstance(start_index, int) else [int(s) for s in start_index]
+        check_starts(spec, starts)
         self.spec = spec
         self.cfg = cfg
+        self.starts = starts
         self.dt = 1.0 / cfg.physics.rate_hz
         self.client = p.connect(p.DIRECT)
         self.ray_scene: RayScene | None = None
         self.ray_worker: RayWorker | None = None
+        self.airframe_copies: AirframeCopies | None = None
         #: physics steps from taking a scan to delivering it
         self.lidar_latency_steps = int(round(cfg.lidar.latency_s * cfg.physics.rate_hz))
         try:
             if cfg.lidar.ray_worker and self.lidar_latency_steps > 0:
-                self.ray_worker = RayWorker(spec, cfg.lidar)  # starts up beside our set-up
-            self._setup(start_index, seed)
+                # starts up beside our set-up; airframe copies only where teammates exist
+                copies = len(starts) if len(starts) > 1 else 0
+                urdf = worlds_dir() / cfg.quadrotor.urdf
+                self.ray_worker = RayWorker(spec, cfg.lidar, urdf, copies)
+            self._setup(seed)
         except BaseException:
             self.close()
             raise
 
-    def _setup(self, start_index: int, seed: int) -> None:
+    def _setup(self, seed: int) -> None:
         cfg, cid = self.cfg, self.client
         p.setGravity(0.0, 0.0, -cfg.physics.gravity_mps2, physicsClientId=cid)
         p.setTimeStep(self.dt, physicsClientId=cid)
         p.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=cid)
         self.world = load_world(cid, self.spec)
-        self._place_vehicle(start_index)
+        quads = [self._place_vehicle(start, i) for i, start in enumerate(self.starts)]
+        ray_cid = cid
         if cfg.physics.sensor_rays == "mesh":
             self.ray_scene = RayScene(cid, [self.world.body_id])
-        self._make_sensors(cid if self.ray_scene is None else self.ray_scene.client, seed)
+            ray_cid = self.ray_scene.client
+            if len(quads) > 1:
+                urdf = worlds_dir() / cfg.quadrotor.urdf
+                self.airframe_copies = AirframeCopies(ray_cid, urdf, len(quads))
+        rng = np.random.default_rng(seed)  # each rig spawns its four streams, in order
+        self.rigs = [VehicleRig(q, ray_cid, self.spec, cfg, rng) for q in quads]
+        hz = cfg.physics.rate_hz
+        rates = {"lidar": cfg.lidar.rate_hz, "uwb": cfg.uwb.rate_hz}
+        rates |= {"sonar": cfg.sonar.rate_hz, "imu": cfg.imu.rate_hz}
+        self.timers = {name: RateTimer(rates[name], hz) for name in SENSORS}
         self._link_names = {v: k for k, v in self.world.link_index_by_name.items()}
+        self._uav_names = {q.body_id: f"uav{q.index}" for q in quads}
         self.step_index = 0
         self.t = 0.0
-        self._state = self.quad.read_state(0.0)
-        self._rotation = quat_to_matrix(self._state.quaternion_xyzw)
 
-    def _place_vehicle(self, start_index: int) -> None:
-        """Load the quadrotor at the start pose, resting on its legs."""
+    def _place_vehicle(self, start_index: int, index: int) -> Quadrotor:
+        """Load vehicle ``index``'s quadrotor at a start pose, resting on its legs."""
         cfg, cid = self.cfg, self.client
         start = self.spec.starts[start_index]
         yaw = math.radians(start.yaw_deg)
-        self.quad = Quadrotor(
+        quad = Quadrotor(
             cid,
             worlds_dir() / cfg.quadrotor.urdf,
             cfg.quadrotor,
             cfg.physics.rate_hz,
             (start.x, start.y, 1.0),
             yaw,
+            index=index,
         )
         # rest on the legs: lower the body until its lowest collision point touches the floor
         # (before the first step; after it the vehicle only moves by forces)
-        lowest = p.getAABB(self.quad.body_id, -1, physicsClientId=cid)[0][2]
-        for link in self.quad.link_index.values():
-            lowest = min(lowest, p.getAABB(self.quad.body_id, link, physicsClientId=cid)[0][2])
+        lowest = p.getAABB(quad.body_id, -1, physicsClientId=cid)[0][2]
+        for link in quad.link_index.values():
+            lowest = min(lowest, p.getAABB(quad.body_id, link, physicsClientId=cid)[0][2])
         z0 = 1.0 - lowest + 1e-3
         p.resetBasePositionAndOrientation(
-            self.quad.body_id,
+            quad.body_id,
             (start.x, start.y, z0),
             p.getQuaternionFromEuler((0, 0, yaw)),
             physicsClientId=cid,
         )
+        return quad
 
-    def _make_sensors(self, ray_cid: int, seed: int) -> None:
-        """The sensors (each with its own random stream from ``seed``) and their timers;
-        ``ray_cid`` is the pybullet client their rays are cast in."""
-        cfg = self.cfg
-        rng = np.random.default_rng(seed)
-        lidar_rng, uwb_rng, sonar_rng, imu_rng = rng.spawn(4)
-        hz = cfg.physics.rate_hz
-        self.lidar = Lidar(ray_cid, cfg.lidar, lidar_rng)
-        anchors = self.spec.anchors
-        self.uwb = UwbRadio(
-            ray_cid,
-            cfg.uwb,
-            [a.id for a in anchors],
-            np.array([a.position for a in anchors], dtype=float),
-            uwb_rng,
-        )
-        self.sonar = Sonar(ray_cid, cfg.sonar, sonar_rng)
-        self.imu = Imu(cfg.imu, imu_rng, cfg.physics.gravity_mps2, hz)
-        self.timers = {
-            "lidar": RateTimer(cfg.lidar.rate_hz, hz),
-            "uwb": RateTimer(cfg.uwb.rate_hz, hz),
-            "sonar": RateTimer(cfg.sonar.rate_hz, hz),
-            "imu": RateTimer(cfg.imu.rate_hz, hz),
-        }
-        # scans taken, not yet delivered: (delivery step, time, origin, ranges or None)
-        self._scans_in_flight: deque[tuple[int, float, np.ndarray, np.ndarray | None]] = deque()
-        self._lidar_offset = self.quad.lidar_offset_m
-        self._sonar_offset = self.quad.sonar_offset_m
-        self._tag_offset = self.quad.uwb_tag_offset_m
+    # vehicle 0's parts (a single-vehicle run's)
+    @property
+    def quad(self) -> Quadrotor:
+        return self.rigs[0].quad
+
+    @property
+    def lidar(self):
+        return self.rigs[0].lidar
+
+    @property
+    def uwb(self):
+        return self.rigs[0].uwb
+
+    @property
+    def sonar(self):
+        return self.rigs[0].sonar
+
+    @property
+    def imu(self):
+        return self.rigs[0].imu
 
     @property
     def state(self) -> GroundTruth:
-        return self._state
+        return self.rigs[0].state
 
     @property
     def rotation(self) -> np.ndarray:
-        return self._rotation
+        return self.rigs[0].rotation
 
-    def command_rotor_speeds(self, omega_rads: np.ndarray) -> None:
-        self.quad.command_rotor_speeds(omega_rads)
+    @property
+    def vehicle_count(self) -> int:
+        return len(self.rigs)
+
+    def command_rotor_speeds(self, omega_rads: np.ndarray, vehicle: int = 0) -> None:
+        self.rigs[vehicle].quad.command_rotor_speeds(omega_rads)
 
     def step(self) -> StepOutput:
-        """Advance one physics step and sample every sensor that is due."""
+        """Advance one physics step; vehicle 0's sensor messages (see :meth:`step_all`)."""
+        return self.step_all()[0]
+
+    def step_all(self) -> list[StepOutput]:
+        """Advance one physics step and sample every vehicle's sensors that are due."""
         cid = self.client
-        before = self._state
-        self.quad.apply_forces(before, self._rotation)
+        rigs = self.rigs
+        before = [rig.state for rig in rigs]
+        for rig in rigs:
+            rig.quad.apply_forces(rig.state, rig.rotation)
         p.stepSimulation(physicsClientId=cid)
         self.step_index += 1
         k = self.step_index
         self.t = t = k * self.dt
-        state = self._state = self.quad.read_state(t)
-        rot = self._rotation = quat_to_matrix(state.quaternion_xyzw)
-        pos = state.position_m
+        for rig in rigs:
+            rig.read_state(t)
+        due = {name: timer.due(k) for name, timer in self.timers.items()}
+        poses = self._pose_airframes(due)
+        latency, worker = self.lidar_latency_steps, self.ray_worker
+        outs = []
+        for rig, prior in zip(rigs, before, strict=True):
+            msgs = rig.sense(k, t, due, prior, self.dt, latency, worker, poses)
+            outs.append(
+                StepOutput(
+                    step=k,
+                    t=t,
+                    truth=rig.state,
+                    rotation=rig.rotation,
+                    contacts=rig.contacts(cid, self._contact_name),
+                    **msgs,
+                )
+            )
+        return outs
 
-        scan = uwb = altitude = imu = None
-        lidar_origin = tag = None
-        timers = self.timers
-        if timers["imu"].due(k):
-            accel = (state.velocity_mps - before.velocity_mps) / self.dt
-            imu = self.imu.sample(t, rot, accel, state.angular_velocity_rps)
-        if timers["sonar"].due(k):
-            altitude = self.sonar.measure(t, pos + rot @ self._sonar_offset, rot)
-        if timers["lidar"].due(k):
-            origin = pos + rot @ self._lidar_offset
-            ranges = None
-            if self.ray_worker is not None:
-                self.ray_worker.request(origin, rot)
-            else:
-                ranges = self.lidar.cast(origin, rot)
-            self._scans_in_flight.append((k + self.lidar_latency_steps, t, origin, ranges))
-        if self._scans_in_flight and self._scans_in_flight[0][0] == k:
-            _, t_scan, lidar_origin, ranges = self._scans_in_flight.popleft()
-            if ranges is None:
-                ranges = self.ray_worker.collect()
-            scan = self.lidar.make_scan(t_scan, ranges)
-        if timers["uwb"].due(k):
-            tag = pos + rot @ self._tag_offset
-            uwb = self.uwb.measure(t, tag)
+    def _pose_airframes(self, due: dict[str, bool]):
+        """Move the ray scene's airframe copies to this step's poses when rays are cast now;
+        returns the callable that gives the poses for a ray worker's scene."""
+        poses: list[AirframePose] | None = None
 
-        contacts = p.getContactPoints(bodyA=self.quad.body_id, physicsClientId=cid)
-        touched = frozenset(self._link_names.get(c[4], f"body{c[2]}") for c in contacts)
-        return StepOutput(
-            step=k,
-            t=t,
-            truth=state,
-            rotation=rot,
-            scan=scan,
-            uwb=uwb,
-            altitude=altitude,
-            imu=imu,
-            contacts=touched,
-            lidar_origin_m=lidar_origin,
-            uwb_tag_m=tag,
-        )
+        def current() -> list[AirframePose] | None:
+            nonlocal poses
+            if len(self.rigs) == 1:
+                return None
+            if poses is None:
+                poses = [rig.base_pose() for rig in self.rigs]
+            return poses
+
+        copies = self.airframe_copies
+        casts_here = due["uwb"] or due["sonar"] or (due["lidar"] and self.ray_worker is None)
+        if copies is not None and casts_here:
+            copies.move(current())
+        return current
+
+    def _contact_name(self, body: int, link: int) -> str:
+        if body == self.world.body_id:
+            return self._link_names.get(link, f"body{body}")
+        return self._uav_names.get(body, f"body{body}")
 
     def close(self) -> None:
         if self.ray_worker is not None:
@@ -229,3 +259,13 @@ class Simulator:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def check_starts(spec: WorldSpec, starts: Sequence[int]) -> None:
+    """UserError unless ``starts`` are 1 .. ``MAX_VEHICLES`` distinct starts of the world."""
+    if not 1 <= len(starts) <= MAX_VEHICLES:
+        raise UserError(f"a run flies 1 to {MAX_VEHICLES} vehicles, got {len(starts)}")
+    if len(set(starts)) != len(starts):
+        raise UserError(f"each vehicle needs its own start, got {list(starts)}")
+    for s in starts:
+        spec.check_start(s)

@@ -25,9 +25,16 @@ class Sonar:
         client_id: pybullet physics client.
         cfg: sonar parameters.
         rng: the run's generator.
+        ray_mask: the collision groups the ray can hit (all but the vehicle's own).
     """
 
-    def __init__(self, client_id: int, cfg: SonarConfig, rng: np.random.Generator) -> None:
+    def __init__(
+        self,
+        client_id: int,
+        cfg: SonarConfig,
+        rng: np.random.Generator,
+        ray_mask: int = SENSOR_RAY_MASK,
+    ) -> None:
         if not cfg.range_max_m > cfg.range_min_m:
             raise ValueError(
                 f"sonar range_max_m ({cfg.range_max_m}) must exceed range_min_m ({cfg.range_min_m})"
@@ -35,6 +42,7 @@ class Sonar:
         self._client = int(client_id)
         self._cfg = cfg
         self._rng = rng
+        self._mask = int(ray_mask)
 
     @property
     def config(self) -> SonarConfig:
@@ -53,7 +61,7 @@ class Sonar:
         (hit,) = p.rayTest(
             o.tolist(),
             (o + cfg.range_max_m * down).tolist(),
-            collisionFilterMask=SENSOR_RAY_MASK,
+            collisionFilterMask=self._mask,
             physicsClientId=self._client,
         )
         noise = float(self._rng.standard_normal())  # always drawn: fixed draw count

@@ -42,6 +42,8 @@ class UwbRadio:
         anchor_ids: one integer id per anchor.
         anchor_positions: (N, 3) anchor positions in the world frame, m.
         rng: the run's generator.
+        ray_mask: the collision groups the line-of-sight rays can hit (all but the vehicle's
+            own: teammates block the line of sight).
     """
 
     def __init__(
@@ -51,6 +53,7 @@ class UwbRadio:
         anchor_ids: Sequence[int],
         anchor_positions: np.ndarray,
         rng: np.random.Generator,
+        ray_mask: int = SENSOR_RAY_MASK,
     ) -> None:
         pos = np.array(anchor_positions, dtype=float)
         if pos.size == 0:
@@ -70,6 +73,7 @@ class UwbRadio:
         self._client = int(client_id)
         self._cfg = cfg
         self._rng = rng
+        self._mask = int(ray_mask)
         pos.setflags(write=False)
         self.anchor_ids: tuple[int, ...] = tuple(ids)
         self.anchor_positions = pos
@@ -95,7 +99,7 @@ class UwbRadio:
         res = p.rayTestBatch(
             np.broadcast_to(tag, (n, 3)),
             tag + unit * length[:, None],
-            collisionFilterMask=SENSOR_RAY_MASK,
+            collisionFilterMask=self._mask,
             physicsClientId=self._client,
         )
         if len(res) != n:
