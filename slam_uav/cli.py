@@ -147,6 +147,16 @@ def run_cmd(
     ] = "target",
     start: Annotated[int, typer.Option(help="start pose index (0-9)")] = 0,
     seed: Annotated[int, typer.Option(help="random seed; the same seed gives the same run")] = 0,
+    vehicles: Annotated[
+        int,
+        typer.Option(
+            help="quadrotors flying together (1-8); their starts: --starts, else --start and "
+            "then the world's starts farthest from those chosen"
+        ),
+    ] = 1,
+    starts: Annotated[
+        str | None, typer.Option(help="comma-separated start indices, one per vehicle")
+    ] = None,
     out: Annotated[
         Path | None, typer.Option(help="output folder [runs/WORLD-NAV-sSTART-seedSEED]")
     ] = None,
@@ -168,6 +178,10 @@ def run_cmd(
     if max_time is not None:
         overrides.append(f"mission.max_time_s={max_time}")
     cfg = load_config(config, overrides)
+    team = _team_starts(world, start, vehicles, starts)
+    if team is not None:
+        _run_team(world, nav, team, cfg, out, quiet)
+        return
     out_dir = out if out is not None else _run_dir(world, nav, start, seed)
     rrd_path = None if no_rrd else (rrd if rrd is not None else out_dir / "run.rrd")
     progress = _mission_progress(disable=quiet or not console.is_terminal)
@@ -186,6 +200,60 @@ def run_cmd(
     out_console.print(f"wrote {out_dir / 'results.json'}" + (f", {rrd_path}" if rrd_path else ""))
 
 
+def _team_starts(world: str, start: int, vehicles: int, starts: str | None) -> list[int] | None:
+    """The team's starts (None: one vehicle, today's run)."""
+    from slam_uav.mission.team_mission import spread_starts
+    from slam_uav.world.world_source import resolve_world
+
+    if starts is None:
+        if vehicles == 1:
+            return None
+        return spread_starts(resolve_world(world), vehicles, start)
+    try:
+        chosen = [int(s) for s in starts.split(",") if s.strip()]
+    except ValueError:
+        raise UserError(f"--starts takes comma-separated start indices, got '{starts}'") from None
+    if vehicles not in (1, len(chosen)):
+        raise UserError(f"--vehicles {vehicles} with {len(chosen)} --starts")
+    return None if len(chosen) == 1 and chosen == [start] else chosen
+
+
+def _run_team(world: str, nav: str, starts: list[int], cfg, out: Path | None, quiet: bool) -> None:
+    """Fly a team mission, print its summary (a line per vehicle too)."""
+    from slam_uav.mission.outputs import run_team_mission
+
+    label = "-".join(map(str, starts))
+    out_dir = (
+        out
+        if out is not None
+        else _run_dir(world, nav, starts[0], cfg.seed).with_name(
+            f"{Path(world).stem}-{nav.rpartition(':')[2]}-team{label}-seed{cfg.seed}"
+        )
+    )
+    progress = _mission_progress(disable=quiet or not console.is_terminal)
+    with progress:
+        total_s = cfg.mission.time_limit_for(Path(world).stem)
+        task = progress.add_task(f"{Path(world).stem} {nav} x{len(starts)}", total=total_s, rtf="")
+
+        def report(t: float, rtf: float) -> None:
+            progress.update(task, completed=t, rtf=f"{rtf:.1f}x real time")
+
+        outcome = run_team_mission(world, nav, starts, cfg, out_dir, report)
+    r = outcome.results
+    table = Table(title=f"team mission {out_dir}", show_header=False)
+    for key in (*RUN_SUMMARY_KEYS, *TEAM_SUMMARY_KEYS):
+        table.add_row(key, json.dumps(r.get(key)))
+    out_console.print(table)
+    for u in r["uav"]:
+        out_console.print(
+            f"uav{u['index']} start {u['start']}: {u['distance_m']} m, {u['collisions']} "
+            f"collisions, ATE {u['ate_rmse_m']} m, ended {u['end_reason']}",
+            markup=False,
+            highlight=False,
+        )
+    out_console.print(f"wrote {out_dir / 'results.json'} (no recording for teams yet)")
+
+
 def _run_dir(world: str, nav: str, start: int, seed: int) -> Path:
     """The default output folder of a run: ``runs/WORLD-NAV-sSTART-seedSEED``."""
     nav_label = nav.rpartition(":")[2]  # package.module:ClassName -> ClassName
@@ -197,6 +265,7 @@ RUN_SUMMARY_KEYS = (
     "coverage", "collisions", "stops", "ate_rmse_m", "wall_time_s", "real_time_factor",
 )  # fmt: skip
 """The results.json keys `slam-uav run` prints."""
+TEAM_SUMMARY_KEYS = ("vehicles", "starts", "t95_s", "min_separation_m", "overlap_rate", "comms")
 
 
 def _mission_progress(disable: bool) -> Progress:

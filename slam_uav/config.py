@@ -152,6 +152,30 @@ class CommsConfig(Section):
     )
 
 
+class TeamConfig(Section):
+    """What teammates tell each other over the radio (team/link.py) and when."""
+
+    state_period_s: float = Field(
+        0.2, gt=0.0, le=60.0, description="position + claimed goal + acknowledgements, s"
+    )
+    share_period_s: float = Field(
+        0.5, gt=0.0, le=60.0, description="new keyframe scans and pose corrections, s"
+    )
+    correction_min_m: float = Field(
+        0.02, ge=0.0, le=10.0, description="a shared keyframe that moved this far is corrected"
+    )
+    full_refresh_s: float = Field(
+        10.0, gt=0.0, le=3600.0, description="every shared pose again (lost corrections), s"
+    )
+    resend_after_s: float = Field(
+        2.0, gt=0.0, le=600.0, description="scans a teammate has not acknowledged: resent, s"
+    )
+    resend_batch: int = Field(40, ge=1, le=10000, description="scans resent at most at once")
+    stale_after_s: float = Field(
+        3.0, gt=0.0, le=600.0, description="a teammate not heard from this long is not shown"
+    )
+
+
 class SonarConfig(Section):
     rate_hz: float = Field(20.0, gt=0.0, le=240.0)
     range_min_m: float = Field(0.03, ge=0.0)
@@ -444,6 +468,20 @@ class SafetyConfig(Section):
     map_radius_m: float = Field(
         1.5, ge=0.0, le=10.0, description="occupied map cells this near also count (blind zone)"
     )
+    team_margin_m: float = Field(
+        0.45,
+        ge=0.0,
+        le=5.0,
+        description="a teammate is a disc this wide around its reported position (airframe "
+        "radius 0.32 m + its report's age at cruise speed); the clearance applies outside it",
+    )
+    team_yield_margin_m: float = Field(
+        0.9,
+        ge=0.0,
+        le=5.0,
+        description="the disc of a teammate with a lower id (priority by id): the vehicle of "
+        "the higher id backs off first where two meet, e.g. in a doorway",
+    )
 
 
 class WallConfig(Section):
@@ -564,6 +602,20 @@ class TargetConfig(Section):
         "the map can support it (a full turn, leftover frontier looked at, map frame "
         "aligned; nav/verdict.py), 'paper' = at once, as Algorithm 2 reads",
     )
+    team_claim_radius_m: float = Field(
+        5.0,
+        gt=0.0,
+        le=50.0,
+        description="teams: a candidate's utility falls linearly to 0 at a teammate's claimed "
+        "goal within this distance (Burgard et al. 2005)",
+    )
+    team_utility_m: float = Field(
+        15.0,
+        ge=0.0,
+        le=200.0,
+        description="teams: a full utility is worth this many metres of travel in the "
+        "choice of the next destination (0: no coordination)",
+    )
 
 
 class NavConfig(Section):
@@ -612,6 +664,7 @@ class Config(Section):
     lidar: LidarConfig = Field(default_factory=LidarConfig)
     uwb: UwbConfig = Field(default_factory=UwbConfig)
     comms: CommsConfig = Field(default_factory=CommsConfig)
+    team: TeamConfig = Field(default_factory=TeamConfig)
     sonar: SonarConfig = Field(default_factory=SonarConfig)
     imu: ImuConfig = Field(default_factory=ImuConfig)
     mission: MissionConfig = Field(default_factory=MissionConfig)

@@ -29,6 +29,11 @@ BAD_RUNS = [
     (["--world", "small", "--start", "10"], "start 10 out of range"),
     (["--world", "small", "--max-time", "-1"], "mission.max_time_s"),
     (["--world", "small", "--bogus-flag"], "bogus-flag"),
+    (["--world", "small", "--starts", "0,x"], "comma-separated start indices"),
+    (["--world", "small", "--starts", "1,1"], "its own start"),
+    (["--world", "small", "--vehicles", "3", "--starts", "0,1"], "--vehicles 3 with 2"),
+    (["--world", "small", "--vehicles", "11"], "has 10 starts, 11 vehicles"),
+    (["--world", "small", "--vehicles", "2", "--nav", "tour"], "scripted tour flies one"),
 ]
 
 

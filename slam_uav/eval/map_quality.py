@@ -96,6 +96,19 @@ def coverage(
     return float(_lookup(known_free, grid_origin, grid_res, centres, fill=False).mean())
 
 
+def known_free_at(
+    grid_values: np.ndarray,
+    grid_origin: tuple[float, float],
+    grid_res: float,
+    points_xy: np.ndarray,
+    free_max: int = FREE_MAX,
+) -> np.ndarray:
+    """(N,) bool: the estimated map knows the cell at each world point (N, 2), m, free."""
+    values = np.asarray(grid_values)
+    known_free = (values >= 0) & (values <= free_max)
+    return _lookup(known_free, grid_origin, grid_res, np.asarray(points_xy), fill=False)
+
+
 def _precision(
     est_occupied: np.ndarray,
     grid_origin: tuple[float, float],

@@ -31,6 +31,7 @@ class CoverageEvaluator:
     def __init__(self, spec: WorldSpec, start_index: int) -> None:
         self.raster = truth_raster(spec)
         self._start_xy = spec.starts[start_index].xy
+        self.start_xy = self._start_xy
         self._reachable = reachable_free(self.raster, self._start_xy)
         self.series: list[list[float]] = []
         self.last: float = 0.0
@@ -67,7 +68,10 @@ class VehicleEvaluation:
         floor_links: list[str],
         coverage_complete: float,
         judge_coverage: bool,
+        measure_coverage: bool = True,
     ) -> None:
+        """``measure_coverage`` False: no coverage series of this vehicle's own map (a team's
+        coverage is its merged map's, :mod:`slam_uav.mission.team_evaluation`)."""
         self.collisions = CollisionCounter(floor_links)
         self.trajectory = TrajectoryLog()
         self.coverage = CoverageEvaluator(spec, start_index)
@@ -76,6 +80,7 @@ class VehicleEvaluation:
         self.latest: tuple[float, float] | None = None  # (t s, coverage) of the last measurement
         self._threshold = coverage_complete
         self._judge = judge_coverage
+        self._measure = measure_coverage
         self._stops_seen = 0
 
     def observe(self, out: StepOutput, vehicle: Vehicle, schedule: Schedule) -> None:
@@ -86,6 +91,8 @@ class VehicleEvaluation:
             self.trajectory.append(t, out.truth.position_m, out.truth.quaternion_xyzw)
         est = vehicle.estimator
         if not (schedule.due("coverage", k) and est is not None and est.initialised):
+            return
+        if not self._measure:
             return
         cov = self.coverage.measure(t, est.grid)
         if self._judge and cov >= self._threshold:

@@ -70,6 +70,7 @@ class MissionOutcome:
     collision_events: list[tuple[float, str]] = field(default_factory=list)
     estimator: Estimator | None = None
     tag_offset_m: np.ndarray | None = None  # UWB tag mount, body frame (for evaluation)
+    team: Any = None  # a team run's parts (mission.team_results.TeamParts)
 
 
 def tour_waypoints(spec: WorldSpec, start_index: int, clearance_m: float = 0.45) -> np.ndarray:
@@ -195,12 +196,13 @@ class Mission:
             if reason := end.after_step(out.t):
                 return reason
 
-    def _make_vehicle(self, sim: Simulator) -> Vehicle:
-        """The airframe's flight stack: its localisation depends on what it flies."""
-        cfg, quad = self.cfg, sim.quad
+    def _make_vehicle(self, sim: Simulator, index: int = 0) -> Vehicle:
+        """Airframe ``index``'s flight stack: its localisation depends on what it flies."""
+        cfg, rig = self.cfg, sim.rigs[index]
+        quad = rig.quad
         controller = FlightController(cfg.controller, quad.params, cfg.physics.gravity_mps2)
         altitude = AltitudeFilter.from_config(
-            cfg, quad.sonar_offset_m, float(sim.state.position_m[2])
+            cfg, quad.sonar_offset_m, float(rig.state.position_m[2])
         )
         planner = self._make_planner()
         safety = None if self.scripted else SafetyLayer(cfg.nav.safety)
@@ -223,6 +225,7 @@ class Mission:
             cruise_altitude_m=cfg.mission.cruise_altitude_m,
             takeoff_timeout_s=cfg.mission.takeoff_timeout_s,
             imu_dt_s=1.0 / cfg.imu.rate_hz,
+            index=index,
         )
 
     def _make_planner(self) -> Planner:

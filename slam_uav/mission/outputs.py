@@ -15,6 +15,7 @@ from slam_uav.io.map_server import write_map
 from slam_uav.io.tum import write_tum
 from slam_uav.mission.mission import Mission, MissionOutcome
 from slam_uav.mission.recording import yaw_quaternions
+from slam_uav.mission.team_mission import TeamMission
 from slam_uav.viz.recorder import RerunRecorder
 from slam_uav.world.world_source import resolve_world
 from slam_uav.world.world_spec import WorldSpec
@@ -33,6 +34,27 @@ def write_outputs(outcome: MissionOutcome, out_dir: Path) -> None:
             out_dir / "trajectory_est.tum", keyframes.times_s, xyz, yaw_quaternions(poses[:, 2])
         )
         grid = est.grid
+        write_map(out_dir, grid.values(), grid.origin_xy_m, grid.resolution_m)
+    atomic_write_text(out_dir / "results.json", json.dumps(outcome.results, indent=2) + "\n")
+
+
+def write_team_outputs(outcome: MissionOutcome, out_dir: Path) -> None:
+    """A team run's files: results.json, the merged map, and per vehicle ``uav<i>/`` with its
+    true and estimated trajectories (each file written atomically)."""
+    parts = outcome.team
+    for i, (vehicle, evaluation) in enumerate(zip(parts.vehicles, parts.evaluations, strict=True)):
+        sub = out_dir / f"uav{i}"
+        sub.mkdir(exist_ok=True)
+        traj = evaluation.trajectory
+        write_tum(sub / "trajectory_gt.tum", traj.t, traj.xyz, traj.quat_xyzw)
+        keyframes = vehicle.estimator.trajectory()
+        if len(keyframes):
+            poses = keyframes.poses
+            xyz = np.column_stack((poses[:, :2], keyframes.heights_m))
+            quats = yaw_quaternions(poses[:, 2])
+            write_tum(sub / "trajectory_est.tum", keyframes.times_s, xyz, quats)
+    if len(parts.team.merged):
+        grid = parts.team.merged.grid
         write_map(out_dir, grid.values(), grid.origin_xy_m, grid.resolution_m)
     atomic_write_text(out_dir / "results.json", json.dumps(outcome.results, indent=2) + "\n")
 
@@ -72,4 +94,22 @@ def run_mission(
     with mission.recorder:
         outcome = mission.run()
     write_outputs(outcome, out_dir)
+    return outcome
+
+
+def run_team_mission(
+    world: str | Path | WorldSpec,
+    nav: str,
+    starts: list[int],
+    cfg: Config,
+    out_dir: Path,
+    progress: Callable[[float, float], None] | None = None,
+) -> MissionOutcome:
+    """Validate inputs, fly one team mission (``starts``: one world start per vehicle), write
+    its outputs into ``out_dir``."""
+    spec = world if isinstance(world, WorldSpec) else resolve_world(world)
+    mission = TeamMission(spec, nav, starts, cfg, progress=progress)  # validates first
+    prepare_output_dir(out_dir)
+    outcome = mission.run()
+    write_team_outputs(outcome, out_dir)
     return outcome

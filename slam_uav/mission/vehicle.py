@@ -12,12 +12,13 @@ in a :class:`~slam_uav.sim.simulator.StepOutput` except a truth localisation.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
 from slam_uav.mission.localisation import Localisation
 from slam_uav.mission.schedule import Schedule
-from slam_uav.nav.base import Planner, transform_xy
+from slam_uav.nav.base import NavInput, Planner, transform_xy
 from slam_uav.nav.safety import SafetyLayer
 from slam_uav.sim.altitude_filter import AltitudeFilter
 from slam_uav.sim.controller import FlightController
@@ -45,8 +46,12 @@ class Vehicle:
         cruise_altitude_m: float,
         takeoff_timeout_s: float,
         imu_dt_s: float,
+        index: int = 0,
     ) -> None:
         self.sim, self.localisation, self.planner = sim, localisation, planner
+        self.index = index  # the airframe it flies in the simulator
+        #: a team run's hook: the planner's input with the shared map and the teammates
+        self.team: Callable[[NavInput], NavInput] | None = None
         self.controller, self.altitude, self.estimator = controller, altitude, estimator
         self.safety = safety
         self.cruise_altitude_m = cruise_altitude_m
@@ -100,9 +105,11 @@ class Vehicle:
         if self.phase != "navigate":
             return
         inp = self.localisation.nav_input(out, self.altitude, self.last_scan)
+        if self.team is not None:
+            inp = self.team(inp)
         cmd = self.planner.step(inp)
         if self.safety is not None:
-            cmd = self.safety.filter(cmd, inp.pose, inp.scan, inp.grid)
+            cmd = self.safety.filter(cmd, inp.pose, inp.scan, inp.grid, inp.team)
         self.setpoint = cmd
         if self.planner.done:
             self.end_reason = self.planner.done_reason or "done"
@@ -123,7 +130,7 @@ class Vehicle:
             return
         state = self.localisation.flight_state(out, self.altitude, self.gyro_rps)
         omega = self.controller.update(self.setpoint, state, 1.0 / schedule.rate_hz("control"))
-        self.sim.command_rotor_speeds(omega)
+        self.sim.command_rotor_speeds(omega, self.index)
         self.rotors.add(omega, self.controller.saturated)
 
 

@@ -59,6 +59,35 @@ class ScanView:
 
 
 @dataclass(frozen=True, slots=True)
+class TeamView:
+    """What a vehicle knows of its teammates (map frame = the shared world frame, m).
+
+    One row per teammate heard from: its id, the position it last reported, how old that
+    report is (s) and the goal it claimed (``nan`` rows where it claimed none). A planner
+    that coordinates reads it; one that does not may ignore it (the safety layer keeps the
+    vehicles apart either way)."""
+
+    me: int
+    ids: np.ndarray  # (M,) int
+    positions_xy: np.ndarray  # (M, 2)
+    ages_s: np.ndarray  # (M,)
+    goals_xy: np.ndarray  # (M, 2), nan: no claim
+
+    @staticmethod
+    def empty(me: int) -> TeamView:
+        z = np.zeros((0, 2))
+        return TeamView(me, np.zeros(0, dtype=int), z, np.zeros(0), z.copy())
+
+    def claimed_goals(self, higher_priority_only: bool = False) -> np.ndarray:
+        """The teammates' claimed goals (K, 2); only those of lower ids (higher priority)
+        with ``higher_priority_only``."""
+        ok = np.isfinite(self.goals_xy).all(axis=1)
+        if higher_priority_only:
+            ok &= self.ids < self.me
+        return self.goals_xy[ok]
+
+
+@dataclass(frozen=True, slots=True)
 class NavInput:
     """Everything a planner may know at time ``t`` (map frame)."""
 
@@ -72,6 +101,8 @@ class NavInput:
     #: world, or has flown far enough to know it cannot (a planner may declare the map
     #: explored only then; see :mod:`slam_uav.nav.verdict`)
     frame_settled: bool = True
+    #: the teammates, in a team run once this vehicle's map frame is the shared one
+    team: TeamView | None = None
 
 
 @dataclass

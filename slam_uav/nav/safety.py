@@ -9,6 +9,12 @@ at most ``v_ref * clip((d - clearance) / slow_zone, -push, 1)``: full speed far 
 the clearance, a gentle push away inside it. The most violated constraint is removed by
 taking the excess off along ``u`` (so a command into a wall is slowed, one at a glancing
 angle is deflected along it), a few times over. Work is proportional to the scan.
+
+In a team, each teammate heard from is an obstacle too: the nearest point of a disc of
+``team_margin_m`` around its reported position (the LIDAR sees its airframe as well, but not
+in the blind zone and not through the report's latency), ``team_yield_margin_m`` for a
+teammate of a lower id. Where two vehicles meet, the one of the higher id keeps the larger
+distance and so backs off first: the doorway deadlock rule (priority by id).
 """
 
 from __future__ import annotations
@@ -19,13 +25,15 @@ import numpy as np
 
 from slam_uav.config import SafetyConfig
 from slam_uav.grid import OccupancyGrid
-from slam_uav.nav.base import ScanView
+from slam_uav.nav.base import ScanView, TeamView
 from slam_uav.types import Pose2, VelocityCommand
 
 PUSH_FRACTION = 0.5
 """Inside the clearance, the vehicle is pushed away at up to this fraction of ``v_ref``."""
 MIN_REF_SPEED_MPS = 0.3
 PASSES = 4
+INSIDE_DISC_M = 0.01
+"""A vehicle inside a teammate's disc sees it this near (pushed away at full strength)."""
 
 
 class SafetyLayer:
@@ -36,7 +44,13 @@ class SafetyLayer:
         self.interventions = 0
         self.min_obstacle_m = math.inf  # nearest obstacle seen, for the results
 
-    def obstacles_body(self, pose: Pose2, scan: ScanView | None, grid: OccupancyGrid | None):
+    def obstacles_body(
+        self,
+        pose: Pose2,
+        scan: ScanView | None,
+        grid: OccupancyGrid | None,
+        team: TeamView | None = None,
+    ):
         """Obstacle points (N, 2) near the vehicle, body frame (level), m."""
         reach = self.cfg.clearance_m + self.cfg.slow_zone_m
         parts = []
@@ -45,16 +59,38 @@ class SafetyLayer:
             parts.append(scan.points_xy[near])
         if grid is not None and self.cfg.map_radius_m > 0:
             parts.append(_occupied_near(grid, pose, self.cfg.map_radius_m))
+        if team is not None and len(team.ids):
+            parts.append(self._teammates_body(pose, team, reach))
         if not parts:
             return np.zeros((0, 2))
         return np.vstack(parts)
 
+    def _teammates_body(self, pose: Pose2, team: TeamView, reach: float) -> np.ndarray:
+        """Per teammate within ``reach`` of its disc, the disc's nearest point (toward the
+        teammate, ``INSIDE_DISC_M`` away when inside the disc), body frame."""
+        cfg = self.cfg
+        radius = np.where(team.ids < team.me, cfg.team_yield_margin_m, cfg.team_margin_m)
+        rel = team.positions_xy - np.array([pose.x, pose.y])
+        d = np.hypot(rel[:, 0], rel[:, 1])
+        near = (d - radius < reach) & (d > 1e-6)
+        if not near.any():
+            return np.zeros((0, 2))
+        gap = np.maximum(d[near] - radius[near], INSIDE_DISC_M)
+        pts = rel[near] / d[near][:, None] * gap[:, None]
+        c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+        return np.column_stack((c * pts[:, 0] + s * pts[:, 1], -s * pts[:, 0] + c * pts[:, 1]))
+
     def filter(
-        self, cmd: VelocityCommand, pose: Pose2, scan: ScanView | None, grid: OccupancyGrid | None
+        self,
+        cmd: VelocityCommand,
+        pose: Pose2,
+        scan: ScanView | None,
+        grid: OccupancyGrid | None,
+        team: TeamView | None = None,
     ) -> VelocityCommand:
         if not self.cfg.enabled or cmd.frame != "world":
             return cmd
-        pts = self.obstacles_body(pose, scan, grid)
+        pts = self.obstacles_body(pose, scan, grid, team)
         if len(pts) == 0:
             return cmd
         d = np.hypot(pts[:, 0], pts[:, 1])

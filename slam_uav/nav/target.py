@@ -36,6 +36,11 @@ Interpretations and additions where the paper is silent, all configurable (``nav
   reachable, the vehicle flies to the reachable cell nearest to the nearest candidate with a
   line of sight to it, to look at it from close by, once per such spot; only when that gives
   nothing for ``stall_timeout_s`` does the run end ``"unreachable"``.
+* In a team (``NavInput.team``): the next destination is chosen by distance minus
+  ``team_utility_m`` times Burgard's discounted utility near the goals teammates claimed
+  (:mod:`slam_uav.nav.coordination`), and a goal within half ``team_claim_radius_m`` of one a
+  teammate of a lower id claimed is given up at the next check (``team_yields``). Alone, the
+  paper's nearest-candidate rule is unchanged.
 * Flight: a carrot ``lookahead_m`` along the path, speed ``speed_mps`` (slower near the
   goal), heading along the direction of travel so the 270-degree LIDAR looks ahead; a heading
   error above ``turn_in_place_rad`` turns in place first.
@@ -59,6 +64,7 @@ from slam_uav.nav.base import (
     transform_xy,
     wrap_angle,
 )
+from slam_uav.nav.coordination import team_order
 from slam_uav.nav.frontiers import find_open_spaces
 from slam_uav.nav.planning_grid import PlanningGrid
 from slam_uav.nav.verdict import ExploredRule, LookAround
@@ -96,6 +102,8 @@ class TargetPlanner:
         self.candidates = np.zeros((0, 2))
         self.replans = 0
         self.goals_dropped = 0
+        self.team_yields = 0  # goals given up to a teammate of higher priority
+        self._in_team = False
         self._last_check_t = -math.inf
         self._best_dist = math.inf
         self._best_t = 0.0
@@ -109,6 +117,7 @@ class TargetPlanner:
 
     def step(self, inp: NavInput) -> VelocityCommand:
         here = np.array([inp.pose.x, inp.pose.y])
+        self._in_team |= inp.team is not None
         if self.done:
             return self._hover()
         if self._look.active:
@@ -163,7 +172,8 @@ class TargetPlanner:
                 self.done, self.done_reason = True, "unreachable"
             return
         self._unreachable_since = None
-        order = np.argsort(np.hypot(*(cands - here).T), kind="stable")
+        cfg = self.cfg
+        order = team_order(cands, here, inp.team, cfg.team_claim_radius_m, cfg.team_utility_m)
         if pg.nearest_flyable(here, pg.required_clearance_m) is None:
             return  # too near an obstacle to plan from: the safety layer pushes it clear first
         for k in order[:MAX_SELECT_TRIES]:
@@ -295,6 +305,8 @@ class TargetPlanner:
         """Periodic re-examination while flying: goal still open, path still clear, progress."""
         self._last_check_t = inp.t
         assert self.goal is not None
+        if self._yield_goal(inp.team):
+            return
         pg = self._planning_grid(inp)
         if self.cfg.drop_explored_goals and not self._approaching:
             cands = self._candidates(pg)
@@ -329,6 +341,19 @@ class TargetPlanner:
                     self._set_aside(self.goal)  # a search from a free start failed
                 self.goal = None
                 self._approaching = False
+
+    def _yield_goal(self, team) -> bool:
+        """Give the goal up (True) when a teammate of a lower id claimed one within half the
+        claim radius: two vehicles that chose at once keep only one of them (priority by id)."""
+        if team is None or self._approaching or self.cfg.team_utility_m <= 0:
+            return False
+        claims = team.claimed_goals(higher_priority_only=True)
+        near = 0.5 * self.cfg.team_claim_radius_m
+        if not len(claims) or float(np.hypot(*(claims - self.goal).T).min()) > near:
+            return False
+        self.team_yields += 1
+        self.goal = None
+        return True
 
     # ------------------------------------------------------------------ flight
 
@@ -373,6 +398,7 @@ class TargetPlanner:
         return {
             "replans": self.replans,
             "goals_dropped": self.goals_dropped,
+            **({"team_yields": self.team_yields} if self._in_team else {}),
             "blacklisted": len(self.blacklist),
             "set_aside": len(self.set_aside),
             "approaches": len(self.approaches),

@@ -358,6 +358,11 @@ class Estimator:
         heights_m = np.array([h if math.isfinite(h) else 0.0 for h in heights], dtype=float)
         return KeyframeTrajectory(indices, times, poses, heights_m)
 
+    def keyframe_points(self, index: int) -> np.ndarray:
+        """Keyframe ``index``'s stored scan, the returns the grid is rebuilt from: (N, 2) body
+        frame (levelled), m, downsampled."""
+        return self._scans.get(index).points_xy
+
     def loop_edges(self) -> list[tuple[int, int]]:
         """Accepted loop closures as (keyframe, older keyframe) index pairs."""
         return list(self._loops.edges)

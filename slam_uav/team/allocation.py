@@ -7,8 +7,8 @@ going to goal ``j`` costs ``cost[i, j]`` (travel time, s; ``inf``: unreachable) 
 ``utility_weight * utility[j]``, and :func:`scipy.optimize.linear_sum_assignment` gives the
 cheapest one-to-one choice. So no two vehicles get the same goal while there are at least as
 many reachable goals as vehicles; with fewer, the vehicles left over get None (they keep their
-own plan or hold). :func:`discounted_utility` is the paper's discount for goals chosen one
-after another (``1 - P`` within ``range_m`` of a taken goal, here linear in the distance).
+own plan or hold). The discount for goals chosen one after another is the planners' own
+(:func:`slam_uav.nav.coordination.discounted_utility`).
 """
 
 from __future__ import annotations
@@ -39,18 +39,3 @@ def assign_goals(
         if reachable[r, c]:
             out[r] = c
     return out
-
-
-def discounted_utility(
-    goals_xy: np.ndarray, taken_xy: np.ndarray, range_m: float, utility: np.ndarray | None = None
-) -> np.ndarray:
-    """Burgard's utility of each goal (G, 2) once goals ``taken_xy`` (T, 2) are claimed:
-    ``utility`` (1 each by default) times the product over taken goals of
-    ``min(1, d / range_m)`` (a goal on top of a claimed one is worth nothing), world m."""
-    goals = np.asarray(goals_xy, dtype=float).reshape(-1, 2)
-    taken = np.asarray(taken_xy, dtype=float).reshape(-1, 2)
-    base = np.ones(len(goals)) if utility is None else np.asarray(utility, dtype=float).copy()
-    if len(taken) == 0 or len(goals) == 0:
-        return base
-    d = np.hypot(*(goals[:, None, :] - taken[None, :, :]).transpose(2, 0, 1))
-    return base * np.clip(d / range_m, 0.0, 1.0).prod(axis=1)

@@ -2,7 +2,9 @@
 
 Three kinds, each a frozen dataclass with :meth:`to_bytes` and read back by :func:`decode`:
 
-* :class:`StateReport` — where a vehicle is (its estimate) and the goal it has claimed;
+* :class:`StateReport` — where a vehicle is (its estimate), the goal it has claimed and how
+  many of each vehicle's shared scans it holds without a gap (``held``, the acknowledgement
+  a sender resends a backlog by);
 * :class:`KeyframeScan` — one keyframe's scan (its returns in the body frame, as the
   estimator keeps them for its own rebuilds) with the pose it was integrated at (map sharing
   sends scans, not grids, so that a receiver can re-integrate them when poses improve);
@@ -21,7 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-_STATE = struct.Struct("<BHdddd?dd")  # tag, vehicle, t, x, y, yaw, has goal, goal x, y
+_STATE = struct.Struct("<BHdddd?ddB")  # tag, vehicle, t, x, y, yaw, has goal, goal x, y, n
+_HELD = struct.Struct("<I")  # then one count per vehicle
 _SCAN = struct.Struct("<BHIddddI")  # tag, vehicle, keyframe, t, x, y, yaw, points
 _CORR = struct.Struct("<BHI")  # tag, vehicle, count
 TAG_STATE, TAG_SCAN, TAG_CORRECTIONS = 1, 2, 3
@@ -33,12 +36,20 @@ class StateReport:
     t: float
     pose_xyyaw: tuple[float, float, float]
     goal_xy: tuple[float, float] | None
+    held: tuple[int, ...] = ()  # per vehicle id: its scans 0 .. held - 1 are all here
 
     def to_bytes(self) -> bytes:
         goal = self.goal_xy if self.goal_xy is not None else (0.0, 0.0)
-        return _STATE.pack(
-            TAG_STATE, self.vehicle, self.t, *self.pose_xyyaw, self.goal_xy is not None, *goal
+        head = _STATE.pack(
+            TAG_STATE,
+            self.vehicle,
+            self.t,
+            *self.pose_xyyaw,
+            self.goal_xy is not None,
+            *goal,
+            len(self.held),
         )
+        return head + np.asarray(self.held, dtype="<u4").tobytes()
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,9 +89,13 @@ def decode(payload: bytes) -> Message:
         raise ValueError("empty message")
     tag = payload[0]
     try:
-        if tag == TAG_STATE and len(payload) == _STATE.size:
-            _, vehicle, t, x, y, yaw, has_goal, gx, gy = _STATE.unpack(payload)
-            return StateReport(vehicle, t, (x, y, yaw), (gx, gy) if has_goal else None)
+        if tag == TAG_STATE:
+            _, vehicle, t, x, y, yaw, has_goal, gx, gy, n = _STATE.unpack_from(payload)
+            if len(payload) != _STATE.size + _HELD.size * n:
+                raise ValueError("state report length does not match its vehicle count")
+            held = np.frombuffer(payload, dtype="<u4", count=n, offset=_STATE.size)
+            goal = (gx, gy) if has_goal else None
+            return StateReport(vehicle, t, (x, y, yaw), goal, tuple(int(h) for h in held))
         if tag == TAG_SCAN:
             _, vehicle, keyframe, t, x, y, yaw, n = _SCAN.unpack_from(payload)
             if len(payload) != _SCAN.size + 8 * n:

@@ -7,7 +7,8 @@ import itertools
 import numpy as np
 import pytest
 
-from slam_uav.team.allocation import assign_goals, discounted_utility
+from slam_uav.nav.coordination import discounted_utility
+from slam_uav.team.allocation import assign_goals
 
 
 @pytest.mark.parametrize("seed", range(20))

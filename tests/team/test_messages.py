@@ -9,10 +9,12 @@ from slam_uav.team.messages import KeyframeScan, PoseCorrections, StateReport, d
 
 
 @pytest.mark.parametrize("goal", [None, (3.5, -2.25)])
-def test_state_report_round_trip(goal):
-    msg = StateReport(3, 12.345, (1.0, -2.0, 0.5), goal)
+@pytest.mark.parametrize("held", [(), (4, 0, 17)])
+def test_state_report_round_trip(goal, held):
+    msg = StateReport(3, 12.345, (1.0, -2.0, 0.5), goal, held)
     back = decode(msg.to_bytes())
     assert back == msg
+    assert len(msg.to_bytes()) == 53 + 4 * len(held)  # packed: no padding
 
 
 def test_keyframe_scan_round_trip_and_size():

@@ -1,0 +1,235 @@
+"""Several quadrotors exploring one world together, talking over a modelled radio.
+
+:class:`TeamMission` is :class:`~slam_uav.mission.mission.Mission` with N airframes in the one
+simulator (:meth:`~slam_uav.sim.simulator.Simulator.step_all`), each a full
+:class:`~slam_uav.mission.vehicle.Vehicle` (airframe, sensors, altitude filter, controller,
+estimator, planner, safety layer), and a :class:`~slam_uav.sim.radio.RadioChannel` between
+them. Each physics step: every vehicle senses, the evaluators observe (per vehicle: contacts
+and the true trajectory; the team: separation and the merged map's coverage), the radio
+decides the fate of the messages on the air from the true positions and hands out what
+arrived, every vehicle whose map frame is the shared world frame publishes what is due
+(:class:`~slam_uav.team.link.TeamLink`), then every vehicle navigates and controls.
+
+A vehicle's planner sees, once its estimator is aligned with the anchors, the shared map (its
+own and its teammates' keyframe scans) instead of its estimator's own grid, and the teammates
+(:class:`~slam_uav.nav.base.TeamView`); before that it explores alone in its odometry frame.
+
+Ends: ``coverage`` when the merged map is complete (the evaluator's verdict, as for one
+vehicle), ``takeoff_failed`` when a vehicle cannot take off, ``explored`` (or the vehicles'
+reasons joined by ``+``) when every planner has finished, ``timeout`` at the time limit.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from slam_uav.config import Config
+from slam_uav.errors import UserError
+from slam_uav.mission.evaluation import VehicleEvaluation
+from slam_uav.mission.mission import Mission, MissionOutcome
+from slam_uav.mission.recording import ProgressHook
+from slam_uav.mission.team_evaluation import TeamEvaluation
+from slam_uav.mission.team_results import TeamParts, build_team_results
+from slam_uav.mission.vehicle import Vehicle
+from slam_uav.nav.base import NavInput, TeamView
+from slam_uav.sim.radio import RadioChannel, RayWallCounter
+from slam_uav.sim.simulator import Simulator, StepOutput, check_starts
+from slam_uav.team.link import OwnKeyframes, TeamLink
+from slam_uav.viz.recorder import NullRecorder
+from slam_uav.world.world_spec import WorldSpec
+
+
+def spread_starts(spec: WorldSpec, n: int, first: int = 0) -> list[int]:
+    """``n`` of the world's starts, ``first`` and then each time the start farthest (straight
+    line, m) from those chosen: farthest-point sampling, ties to the lower index."""
+    if n > len(spec.starts):
+        raise UserError(f"world '{spec.name}' has {len(spec.starts)} starts, {n} vehicles asked")
+    spec.check_start(first)
+    xy = np.array([s.xy for s in spec.starts], dtype=float)
+    chosen = [first]
+    nearest = np.hypot(*(xy - xy[first]).T)
+    while len(chosen) < n:
+        nearest[chosen] = -1.0
+        nxt = int(np.argmax(nearest))
+        chosen.append(nxt)
+        nearest = np.minimum(nearest, np.hypot(*(xy - xy[nxt]).T))
+    return chosen
+
+
+class TeamHook:
+    """What vehicle ``me``'s planner sees in a team: the shared map and the teammates, once
+    its estimator is aligned with the world (alone, in its odometry frame, before)."""
+
+    def __init__(self, me: int, vehicle: Vehicle, link: TeamLink) -> None:
+        self.me, self.vehicle, self.link = me, vehicle, link
+
+    @property
+    def active(self) -> bool:
+        est = self.vehicle.estimator
+        return est is not None and est.initialised
+
+    def __call__(self, inp: NavInput) -> NavInput:
+        if not self.active or not len(self.link.shared):
+            return inp
+        mates = self.link.fresh_teammates(inp.t)
+        ids = np.array([j for j, _ in mates], dtype=int)
+        pos = np.array([m.pose_xyyaw[:2] for _, m in mates], dtype=float).reshape(-1, 2)
+        goals = np.array(
+            [m.goal_xy if m.goal_xy is not None else (np.nan, np.nan) for _, m in mates],
+            dtype=float,
+        ).reshape(-1, 2)
+        ages = np.array([inp.t - m.t for _, m in mates], dtype=float)
+        view = TeamView(self.me, ids, pos, ages, goals)
+        return NavInput(
+            t=inp.t,
+            pose=inp.pose,
+            covariance=inp.covariance,
+            altitude_m=inp.altitude_m,
+            scan=inp.scan,
+            grid=self.link.shared.grid,
+            frame_settled=inp.frame_settled,
+            team=view,
+        )
+
+    def publish(self, t: float) -> list[tuple[int | None, bytes]]:
+        """The messages due now (none before the alignment)."""
+        if not self.active:
+            return []
+        est = self.vehicle.estimator
+        assert est is not None
+        pose = est.current_pose()
+        goal = self.vehicle.planner.visuals().goal_xy
+
+        def own() -> OwnKeyframes:
+            traj = est.trajectory()
+            return OwnKeyframes(traj.indices, traj.times_s, traj.poses, est.keyframe_points)
+
+        return self.link.publish(t, pose, goal, own)
+
+
+class TeamMission(Mission):
+    """N vehicles from ``starts`` (world start indices), one planner each."""
+
+    def __init__(
+        self,
+        spec: WorldSpec,
+        nav: str,
+        starts: Sequence[int],
+        cfg: Config,
+        recorder: NullRecorder | None = None,
+        progress: Callable[[float, float], None] | None = None,
+    ) -> None:
+        starts = [int(s) for s in starts]
+        check_starts(spec, starts)
+        if nav == "tour":
+            raise UserError("the scripted tour flies one vehicle: give a planner for a team")
+        super().__init__(spec, nav, starts[0], cfg, recorder, progress)
+        self.starts = starts
+
+    def run(self) -> MissionOutcome:
+        wall_start = time.perf_counter()
+        cfg, n = self.cfg, len(self.starts)
+        with Simulator(self.spec, cfg, self.starts, cfg.seed) as sim:
+            vehicles = [self._make_vehicle(sim, i) for i in range(n)]
+            floor = list(sim.world.floor_link_names)
+            evaluations = [
+                VehicleEvaluation(
+                    self.spec, s, floor, cfg.mission.coverage_complete, True, measure_coverage=False
+                )
+                for s in self.starts
+            ]
+            team_eval = TeamEvaluation(self.spec, self.starts, cfg)
+            radio = self._radio(sim, n)
+            rebuild = cfg.slam.rebuild_threshold_m
+            hooks = []
+            for i, vehicle in enumerate(vehicles):
+                hook = TeamHook(i, vehicle, TeamLink(i, n, cfg.team, cfg.grid, rebuild))
+                vehicle.team = hook
+                hooks.append(hook)
+            progress = ProgressHook(self.progress, cfg.physics.rate_hz, wall_start)
+            reason = self._team_loop(sim, vehicles, evaluations, team_eval, radio, hooks, progress)
+            wall = time.perf_counter() - wall_start
+            parts = TeamParts(vehicles, evaluations, team_eval, radio, [h.link for h in hooks])
+            results = build_team_results(self._identity(), self.starts, parts, reason, sim.t, wall)
+            return MissionOutcome(
+                results,
+                evaluations[0].trajectory,
+                [e for ev in evaluations for e in ev.collisions.events],
+                vehicles[0].estimator,
+                sim.quad.uwb_tag_offset_m,
+                team=parts,
+            )
+
+    def _radio(self, sim: Simulator, n: int) -> RadioChannel:
+        """The channel, its walls counted by rays in the sensors' client."""
+        if sim.ray_scene is not None:
+            counter = RayWallCounter(sim.ray_scene.client, faces_per_solid=2)
+        else:
+            counter = RayWallCounter(sim.client, faces_per_solid=1)
+        return RadioChannel(self.cfg.comms, n, counter, seed=self.cfg.seed)
+
+    def _team_loop(
+        self,
+        sim: Simulator,
+        vehicles: Sequence[Vehicle],
+        evaluations: Sequence[VehicleEvaluation],
+        team_eval: TeamEvaluation,
+        radio: RadioChannel,
+        hooks: Sequence[TeamHook],
+        progress: ProgressHook,
+    ) -> str:
+        schedule, end = self.schedule, self.termination
+        triples = list(zip(vehicles, evaluations, range(len(vehicles)), strict=True))
+        while True:
+            outs = sim.step_all()
+            t, k = outs[0].t, outs[0].step
+            for vehicle, evaluation, i in triples:
+                vehicle.sense(outs[i])
+                evaluation.observe(outs[i], vehicle, schedule)
+            team_eval.observe(outs, vehicles, schedule)
+            if team_eval.map_complete:
+                return "coverage"
+            self._exchange(t, k, outs, radio, hooks)
+            for vehicle, evaluation, i in triples:
+                vehicle.navigate(outs[i], schedule)
+                evaluation.after_navigation(t, vehicle)
+            if reason := team_end_reason(vehicles):
+                return reason
+            for vehicle, _, i in triples:
+                vehicle.control(outs[i], schedule)
+            progress.after_step(outs[0], time.perf_counter)
+            if reason := end.after_step(t):
+                return reason
+
+    def _exchange(
+        self,
+        t: float,
+        k: int,
+        outs: Sequence[StepOutput],
+        radio: RadioChannel,
+        hooks: Sequence[TeamHook],
+    ) -> None:
+        """The radio's deliveries to every vehicle, then what each sends (at the nav rate)."""
+        radio.step(t, [o.truth.position_m for o in outs])
+        for i, hook in enumerate(hooks):
+            got = radio.receive(t, i)
+            if got:
+                hook.link.receive(t, [d.payload for d in got])
+        if not self.schedule.due("nav", k):
+            return
+        for i, hook in enumerate(hooks):
+            for dst, payload in hook.publish(t):
+                radio.send(t, i, dst, payload)
+
+
+def team_end_reason(vehicles: Sequence[Vehicle]) -> str | None:
+    """``takeoff_failed`` at once; else, once every vehicle has finished, their reasons."""
+    reasons = [v.end_reason for v in vehicles]
+    if "takeoff_failed" in reasons:
+        return "takeoff_failed"
+    if any(r is None for r in reasons):
+        return None
+    return "+".join(sorted(set(reasons)))  # type: ignore[arg-type]

@@ -1,0 +1,56 @@
+"""Two quadrotors map the small world together (issue 16): the run ends on the merged map's
+coverage with no collision of any kind, every message is counted, and the results hold the
+team's and each vehicle's figures."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from slam_uav.config import load_config
+from slam_uav.errors import UserError
+from slam_uav.mission.outputs import run_team_mission
+from slam_uav.mission.team_mission import spread_starts
+from slam_uav.world.world_source import resolve_world
+
+
+@pytest.fixture(scope="module")
+def team_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("team")
+    cfg = load_config(None, ["seed=0", "mission.max_time_s=90"])
+    outcome = run_team_mission("small", "target", [0, 8], cfg, out)
+    return outcome, out
+
+
+@pytest.mark.slow
+def test_two_vehicles_map_the_small_world(team_run):
+    outcome, out = team_run
+    r = outcome.results
+    assert r["vehicles"] == 2 and r["starts"] == [0, 8] and len(r["uav"]) == 2
+    assert r["completed"] and r["reason"] == "coverage"
+    assert r["collisions"] == 0
+    assert r["min_separation_m"] > 0.5
+    assert r["map_precision"] > 0.9 and r["map_recall"] > 0.9
+    c = r["comms"]
+    assert c["messages_sent"] > 20 and c["bytes_sent"] > 10_000
+    assert c["messages_delivered"] + c["messages_dropped"] >= c["messages_sent"]
+    for u in r["uav"]:
+        assert u["ate_rmse_m"] < 0.1 and u["distance_m"] > 1.0
+    # both flew: neither sat at its start while the other did the work
+    assert min(u["distance_m"] for u in r["uav"]) > 0.25 * r["distance_m"]
+    on_disk = json.loads((out / "results.json").read_text())
+    assert on_disk["vehicles"] == 2
+    assert (out / "uav1" / "trajectory_gt.tum").is_file() and (out / "map.pgm").is_file()
+
+
+def test_spread_starts_take_the_farthest_start_each_time():
+    spec = resolve_world("small")
+    chosen = spread_starts(spec, 3, first=0)
+    assert chosen[0] == 0 and len(set(chosen)) == 3
+    xy = [spec.starts[i].xy for i in range(len(spec.starts))]
+    # the second is the start farthest from the first
+    d = [((x - xy[0][0]) ** 2 + (y - xy[0][1]) ** 2) for x, y in xy]
+    assert chosen[1] == max(range(len(d)), key=d.__getitem__)
+    with pytest.raises(UserError, match="starts"):
+        spread_starts(spec, len(spec.starts) + 1)
