@@ -133,6 +133,18 @@ def _world_name_of(path: Path) -> str:
     return path.stem
 
 
+VehiclesOption = Annotated[
+    int,
+    typer.Option(
+        help="quadrotors flying together (1-8); their starts: --starts, else --start and "
+        "then the world's starts farthest from those chosen"
+    ),
+]
+StartsOption = Annotated[
+    str | None, typer.Option(help="comma-separated start indices, one per vehicle")
+]
+
+
 @app.command("run")
 def run_cmd(
     world: Annotated[
@@ -147,16 +159,8 @@ def run_cmd(
     ] = "target",
     start: Annotated[int, typer.Option(help="start pose index (0-9)")] = 0,
     seed: Annotated[int, typer.Option(help="random seed; the same seed gives the same run")] = 0,
-    vehicles: Annotated[
-        int,
-        typer.Option(
-            help="quadrotors flying together (1-8); their starts: --starts, else --start and "
-            "then the world's starts farthest from those chosen"
-        ),
-    ] = 1,
-    starts: Annotated[
-        str | None, typer.Option(help="comma-separated start indices, one per vehicle")
-    ] = None,
+    vehicles: VehiclesOption = 1,
+    starts: StartsOption = None,
     out: Annotated[
         Path | None, typer.Option(help="output folder [runs/WORLD-NAV-sSTART-seedSEED]")
     ] = None,
@@ -402,6 +406,13 @@ def bench_nav_cmd(
     ] = "target,wall,explore",
     starts: Annotated[str, typer.Option(help="start indices, e.g. 0-9 or 0,2,4")] = "0-9",
     seeds: Annotated[str, typer.Option(help="comma-separated seeds")] = "0",
+    vehicles: Annotated[
+        str,
+        typer.Option(
+            help="comma-separated team sizes, e.g. 1,2,3,4 (a team flies from each start and "
+            "the starts farthest from it; the table gains the speed-up against 1)"
+        ),
+    ] = "1",
     jobs: JobsOption = 0,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("runs/bench-nav"),
     set_: SetEveryRunOption = None,
@@ -413,7 +424,7 @@ def bench_nav_cmd(
     from slam_uav.bench.plans import nav_specs
     from slam_uav.bench.report import nav_report
 
-    specs = nav_specs(worlds, navs, starts, seeds, tuple(set_ or []), out)
+    specs = nav_specs(worlds, navs, starts, seeds, tuple(set_ or []), out, vehicles)
     runs = _stored_sweep(specs, out, jobs, executor, address, retry_failed, "bench nav")
     out_console.print(nav_report(runs, out))
     out_console.print(f"wrote {out}/results.csv, results.parquet, table.md and per-world figures")

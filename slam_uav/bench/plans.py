@@ -109,9 +109,16 @@ def _check_starts(named: dict, generated: bool, starts: list[int]) -> None:
 
 
 def nav_specs(
-    worlds: str, navs: str, starts: str, seeds: str, overrides: tuple[str, ...], out: Path
+    worlds: str,
+    navs: str,
+    starts: str,
+    seeds: str,
+    overrides: tuple[str, ...],
+    out: Path,
+    vehicles: str = "1",
 ) -> list[RunSpec]:
-    """Every (world, algorithm, start, seed) mission of ``bench nav``."""
+    """Every (world, algorithm, start, seed, team size) mission of ``bench nav``; a team of
+    N flies from the start and the N - 1 starts farthest from it."""
     from slam_uav.world.world_source import parse_world_list, resolve_world
 
     entries = parse_world_list(worlds)
@@ -120,13 +127,30 @@ def nav_specs(
     start_list = parse_starts(starts)
     _check_starts(named, len(named) < len(entries), start_list)
     seed_list = parse_ints(seeds, "--seeds")
+    team_sizes = parse_ints(vehicles, "--vehicles")
+    _check_team_sizes(named, team_sizes)
     _check_overrides(overrides)
     if not (entries and nav_list and start_list and seed_list):
         raise UserError("nothing to run: worlds, algorithms, starts and seeds must be non-empty")
     return [
-        RunSpec.nav(w, n, st, sd, overrides)
+        RunSpec.nav(w, n, st, sd, overrides, v)
         for w in _worlds_in(entries, out)
         for n in nav_list
+        for v in team_sizes
         for st in start_list
         for sd in seed_list
     ]
+
+
+def _check_team_sizes(named: dict, sizes: list[int]) -> None:
+    """Team sizes 1..MAX_VEHICLES that every named world has starts for."""
+    from slam_uav.sim.collision_groups import MAX_VEHICLES
+
+    for n in sizes:
+        if not 1 <= n <= MAX_VEHICLES:
+            raise UserError(f"--vehicles: a team has 1 to {MAX_VEHICLES} vehicles, got {n}")
+        for spec in named.values():
+            if n > len(spec.starts):
+                raise UserError(
+                    f"world '{spec.name}' has {len(spec.starts)} starts, {n} vehicles asked"
+                )

@@ -31,13 +31,25 @@ def _write_tables(rows, fields, runs_json, table: str, out: Path) -> None:
 def nav_report(runs: list[dict[str, Any]], out: Path) -> str:
     """results.csv, results.parquet, table.md, runs.json and per-world figures; the table."""
     from slam_uav.eval.nav_bench import CSV_FIELDS, row_of, table_markdown
+    from slam_uav.eval.team_bench import speedup_markdown
 
     rows = [row_of(r) for r in runs]
-    table = table_markdown(rows, commits_of(runs))
+    table = table_markdown(rows, commits_of(runs)) + speedup_markdown(rows)
     _write_tables(rows, CSV_FIELDS, runs, table, out)
-    for world in sorted({r["case"]["world"] for r in runs}):
-        _nav_figures(runs, world, out)
+    singles = [r for r in runs if int(r["case"].get("vehicles", 1)) == 1]
+    for world in sorted({r["case"]["world"] for r in singles}):
+        _nav_figures(singles, world, out)
+    for world in sorted({r["case"]["world"] for r in runs if r not in singles}):
+        _team_figures(runs, world, out)
     return table
+
+
+def _team_figures(runs: list[dict[str, Any]], world: str, out: Path) -> None:
+    """WORLD_team_t95.png: T_95 against the team size, per planner."""
+    from slam_uav.viz.figures import plot_team_t95
+    from slam_uav.world.world_source import world_label
+
+    files.save_figure(plot_team_t95(runs, world), out / f"{world_label(world)}_team_t95.png")
 
 
 def _nav_figures(runs: list[dict[str, Any]], world: str, out: Path) -> None:

@@ -28,16 +28,23 @@ def _config(spec: RunSpec):
 def run_nav(spec: RunSpec) -> dict[str, Any]:
     """Fly one mission in this process (recording off); its results and a decimated true path."""
     from slam_uav.mission import TRAJECTORY_RATE_HZ, Mission
+    from slam_uav.mission.team_mission import TeamMission, spread_starts
     from slam_uav.world.world_source import resolve_world
 
-    outcome = Mission(resolve_world(spec.world), spec.algorithm, spec.start, _config(spec)).run()
+    world = resolve_world(spec.world)
+    if spec.vehicles > 1:
+        starts = spread_starts(world, spec.vehicles, spec.start)
+        outcome = TeamMission(world, spec.algorithm, starts, _config(spec)).run()
+        logs = [e.trajectory for e in outcome.team.evaluations]
+    else:
+        outcome = Mission(world, spec.algorithm, spec.start, _config(spec)).run()
+        logs = [outcome.trajectory_gt]
     step = max(1, round(TRAJECTORY_RATE_HZ / PATH_RATE_HZ))
-    xy = outcome.trajectory_gt.xyz[::step, :2]
-    return {
-        "case": spec.case(),
-        "results": outcome.results,
-        "path_xy": [[round(float(x), 3), round(float(y), 3)] for x, y in xy],
-    }
+    paths = [
+        [[round(float(x), 3), round(float(y), 3)] for x, y in log.xyz[::step, :2]] for log in logs
+    ]
+    run = {"case": spec.case(), "results": outcome.results, "path_xy": paths[0]}
+    return run | ({"paths_xy": paths} if spec.vehicles > 1 else {})
 
 
 def run_slam(spec: RunSpec) -> dict[str, Any]:

@@ -29,11 +29,16 @@ class RunSpec:
     start: int
     seed: int
     overrides: tuple[str, ...] = field(default_factory=tuple)
+    #: quadrotors flying together (a team: ``start`` and the starts farthest from it)
+    vehicles: int = 1
 
     @staticmethod
-    def nav(world: str, nav: str, start: int, seed: int, overrides=()) -> RunSpec:
-        """A mission of planner ``nav`` from start ``start``."""
-        return RunSpec("nav", world, nav, start, seed, tuple(overrides))
+    def nav(
+        world: str, nav: str, start: int, seed: int, overrides=(), vehicles: int = 1
+    ) -> RunSpec:
+        """A mission of planner ``nav`` from start ``start`` (a team of ``vehicles`` from
+        :func:`~slam_uav.mission.team_mission.spread_starts` of it)."""
+        return RunSpec("nav", world, nav, start, seed, tuple(overrides), vehicles)
 
     @staticmethod
     def slam(world: str, variant: str, seed: int, overrides=()) -> RunSpec:
@@ -52,12 +57,9 @@ class RunSpec:
         """The run as its results name it (``"case"`` in runs.json and the rows' first
         columns): world, nav, start, seed for a mission; world, seed, variant for SLAM."""
         if self.kind == "nav":
-            return {
-                "world": self.world,
-                "nav": self.algorithm,
-                "start": self.start,
-                "seed": self.seed,
-            }
+            case = {"world": self.world, "nav": self.algorithm, "start": self.start}
+            case["seed"] = self.seed
+            return case | ({"vehicles": self.vehicles} if self.vehicles > 1 else {})
         if self.kind == "slam":
             return {"world": self.world, "seed": self.seed, "variant": self.algorithm}
         raise ValueError(f"unknown run kind {self.kind!r} (known: {', '.join(RUN_KINDS)})")
@@ -66,6 +68,8 @@ class RunSpec:
         """The JSON form (part of the store key: do not change it)."""
         d = asdict(self)
         d["overrides"] = list(self.overrides)
+        if self.vehicles == 1:  # the key of every single-vehicle run stays what it was
+            del d["vehicles"]
         return d
 
     @staticmethod
@@ -73,5 +77,5 @@ class RunSpec:
         """The spec of :meth:`as_dict`'s output."""
         return RunSpec(
             d["kind"], d["world"], d["algorithm"], int(d["start"]), int(d["seed"]),
-            tuple(d.get("overrides", ())),
+            tuple(d.get("overrides", ())), int(d.get("vehicles", 1)),
         )  # fmt: skip

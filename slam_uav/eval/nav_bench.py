@@ -56,6 +56,11 @@ CSV_FIELDS = [
     "wall_time_s",
     "real_time_factor",
     *EXPLORATION_KEYS,
+    "vehicles",
+    "min_separation_m",
+    "overlap_rate",
+    "comms_bytes_sent",
+    "comms_messages_dropped",
 ]
 """The CSV columns: existing ones keep their place, new ones are appended (readers go by name)."""
 
@@ -66,8 +71,15 @@ def row_of(run: dict[str, Any]) -> dict[str, Any]:
     slam = res.get("slam") or {}
     stats = res.get("nav_stats") or {}
     row = {**case, **{k: res.get(k) for k in CSV_FIELDS if k in res}}
-    row["map_precision"] = slam.get("map_precision")
-    row["map_recall"] = slam.get("map_recall")
+    row["map_precision"] = slam.get("map_precision", res.get("map_precision"))
+    row["map_recall"] = slam.get("map_recall", res.get("map_recall"))
+    vehicles = int(case.get("vehicles", 1))
+    row["vehicles"] = vehicles
+    if vehicles > 1:  # a team: its own line in the tables, beside the single vehicle's
+        row["nav"] = f"{case['nav']} x{vehicles}"
+        comms = res.get("comms") or {}
+        row["comms_bytes_sent"] = comms.get("bytes_sent")
+        row["comms_messages_dropped"] = comms.get("messages_dropped")
     for key in ("safety_interventions", "min_obstacle_distance_m", "plan_ms_median"):
         row[key] = stats.get(key)
     row.update(exploration_of_results(res))

@@ -10,9 +10,10 @@ decides the fate of the messages on the air from the true positions and hands ou
 arrived, every vehicle whose map frame is the shared world frame publishes what is due
 (:class:`~slam_uav.team.link.TeamLink`), then every vehicle navigates and controls.
 
-A vehicle's planner sees, once its estimator is aligned with the anchors, the shared map (its
-own and its teammates' keyframe scans) instead of its estimator's own grid, and the teammates
-(:class:`~slam_uav.nav.base.TeamView`); before that it explores alone in its odometry frame.
+A vehicle's planner sees its teammates (:class:`~slam_uav.nav.base.TeamView`) from take-off
+on and, once its estimator is aligned with the anchors, the shared map (its own and its
+teammates' keyframe scans) instead of its estimator's own grid
+(:mod:`slam_uav.mission.team_hook`).
 
 Ends: ``coverage`` when the merged map is complete (the evaluator's verdict, as for one
 vehicle), ``takeoff_failed`` when a vehicle cannot take off, ``explored`` (or the vehicles'
@@ -21,6 +22,7 @@ reasons joined by ``+``) when every planner has finished, ``timeout`` at the tim
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 
@@ -32,12 +34,12 @@ from slam_uav.mission.evaluation import VehicleEvaluation
 from slam_uav.mission.mission import Mission, MissionOutcome
 from slam_uav.mission.recording import ProgressHook
 from slam_uav.mission.team_evaluation import TeamEvaluation
+from slam_uav.mission.team_hook import TeamHook
 from slam_uav.mission.team_results import TeamParts, build_team_results
 from slam_uav.mission.vehicle import Vehicle
-from slam_uav.nav.base import NavInput, TeamView
 from slam_uav.sim.radio import RadioChannel, RayWallCounter
 from slam_uav.sim.simulator import Simulator, StepOutput, check_starts
-from slam_uav.team.link import OwnKeyframes, TeamLink
+from slam_uav.team.link import TeamLink
 from slam_uav.viz.recorder import NullRecorder
 from slam_uav.world.world_spec import WorldSpec
 
@@ -57,57 +59,6 @@ def spread_starts(spec: WorldSpec, n: int, first: int = 0) -> list[int]:
         chosen.append(nxt)
         nearest = np.minimum(nearest, np.hypot(*(xy - xy[nxt]).T))
     return chosen
-
-
-class TeamHook:
-    """What vehicle ``me``'s planner sees in a team: the shared map and the teammates, once
-    its estimator is aligned with the world (alone, in its odometry frame, before)."""
-
-    def __init__(self, me: int, vehicle: Vehicle, link: TeamLink) -> None:
-        self.me, self.vehicle, self.link = me, vehicle, link
-
-    @property
-    def active(self) -> bool:
-        est = self.vehicle.estimator
-        return est is not None and est.initialised
-
-    def __call__(self, inp: NavInput) -> NavInput:
-        if not self.active or not len(self.link.shared):
-            return inp
-        mates = self.link.fresh_teammates(inp.t)
-        ids = np.array([j for j, _ in mates], dtype=int)
-        pos = np.array([m.pose_xyyaw[:2] for _, m in mates], dtype=float).reshape(-1, 2)
-        goals = np.array(
-            [m.goal_xy if m.goal_xy is not None else (np.nan, np.nan) for _, m in mates],
-            dtype=float,
-        ).reshape(-1, 2)
-        ages = np.array([inp.t - m.t for _, m in mates], dtype=float)
-        view = TeamView(self.me, ids, pos, ages, goals)
-        return NavInput(
-            t=inp.t,
-            pose=inp.pose,
-            covariance=inp.covariance,
-            altitude_m=inp.altitude_m,
-            scan=inp.scan,
-            grid=self.link.shared.grid,
-            frame_settled=inp.frame_settled,
-            team=view,
-        )
-
-    def publish(self, t: float) -> list[tuple[int | None, bytes]]:
-        """The messages due now (none before the alignment)."""
-        if not self.active:
-            return []
-        est = self.vehicle.estimator
-        assert est is not None
-        pose = est.current_pose()
-        goal = self.vehicle.planner.visuals().goal_xy
-
-        def own() -> OwnKeyframes:
-            traj = est.trajectory()
-            return OwnKeyframes(traj.indices, traj.times_s, traj.poses, est.keyframe_points)
-
-        return self.link.publish(t, pose, goal, own)
 
 
 class TeamMission(Mission):
@@ -146,7 +97,10 @@ class TeamMission(Mission):
             rebuild = cfg.slam.rebuild_threshold_m
             hooks = []
             for i, vehicle in enumerate(vehicles):
-                hook = TeamHook(i, vehicle, TeamLink(i, n, cfg.team, cfg.grid, rebuild))
+                launch = self.spec.starts[self.starts[i]]
+                launch_pose = np.array([launch.x, launch.y, math.radians(launch.yaw_deg)])
+                link = TeamLink(i, n, cfg.team, cfg.grid, rebuild)
+                hook = TeamHook(i, vehicle, link, launch_pose)
                 vehicle.team = hook
                 hooks.append(hook)
             progress = ProgressHook(self.progress, cfg.physics.rate_hz, wall_start)

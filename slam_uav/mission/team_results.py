@@ -61,20 +61,7 @@ def build_team_results(
         _vehicle_block(run, i, s, v, e)
         for i, (s, v, e) in enumerate(zip(starts, parts.vehicles, parts.evaluations, strict=True))
     ]
-    team.merge(parts.vehicles)
-    team.merged.rebuild()
-    grid = team.merged.grid
-    written = team.measure(sim_time_s) if len(team.merged) else None
-    precision, recall = (None, None)
-    if len(team.merged):
-        precision, recall = map_precision_recall(
-            grid.values(),
-            grid.origin_xy_m,
-            grid.resolution_m,
-            team.raster,
-            team.start_xy,
-            reachable=team.reachable,
-        )
+    written, precision, recall = _merged_map_quality(team, parts.vehicles, sim_time_s)
     distance = round(sum(b["distance_m"] for b in uav), 4)
     ates = [b["ate_rmse_m"] for b in uav if b["ate_rmse_m"] is not None]
     own_grids = [v.estimator.grid for v in parts.vehicles if _aligned(v)]
@@ -113,6 +100,28 @@ def build_team_results(
         "version": __version__,
         "commit": git_commit(),
     }
+
+
+def _merged_map_quality(
+    team: TeamEvaluation, vehicles: Sequence[Vehicle], sim_time_s: float
+) -> tuple[float | None, float | None, float | None]:
+    """The merged map at the final poses: its coverage (the series' last sample), precision
+    and recall; None each when no vehicle was aligned."""
+    team.merge(vehicles)
+    if not len(team.merged):
+        return None, None, None
+    team.merged.rebuild()
+    grid = team.merged.grid
+    written = team.measure(sim_time_s)
+    precision, recall = map_precision_recall(
+        grid.values(),
+        grid.origin_xy_m,
+        grid.resolution_m,
+        team.raster,
+        team.start_xy,
+        reachable=team.reachable,
+    )
+    return written, precision, recall
 
 
 def _aligned(vehicle: Vehicle) -> bool:

@@ -16,9 +16,9 @@ the scans broadcast ``resend_after_s`` ago gets the missing ones again, unicast,
 :class:`~slam_uav.team.map_sharing.SharedMap` integrates each (vehicle, number) once and
 counts the rest as duplicates. The vehicle's own keyframes enter its shared map directly.
 
-Only a vehicle whose map frame is the shared (UWB anchor) world frame takes part: the mission
-calls :meth:`TeamLink.publish` once the estimator is aligned. Frames: world, m / rad; times:
-sim s.
+Scans are shared only by a vehicle whose map frame is the shared (UWB anchor) world frame
+(``share_scans``); state reports are sent from take-off on (the mission gives their frame).
+Frames: world, m / rad; times: sim s.
 """
 
 from __future__ import annotations
@@ -90,10 +90,12 @@ class TeamLink:
         pose_xyyaw: np.ndarray,
         goal_xy: np.ndarray | None,
         own: Callable[[], OwnKeyframes],
+        share_scans: bool = True,
     ) -> list[Outgoing]:
-        """The messages due at ``t``; ``own`` is called only when a share is due."""
+        """The messages due at ``t``; ``own`` is called only when a share is due (never
+        without ``share_scans``: a vehicle not yet in the shared frame only reports)."""
         out: list[Outgoing] = []
-        if t >= self._next_share_t:
+        if share_scans and t >= self._next_share_t:
             self._next_share_t = t + self.cfg.share_period_s
             kfs = own()
             out += self._share_new(t, kfs)

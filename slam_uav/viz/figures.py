@@ -169,6 +169,35 @@ def plot_nav_coverage(runs: list[dict[str, Any]], world: str) -> Figure:
     return fig
 
 
+def plot_team_t95(runs: list[dict[str, Any]], world: str) -> Figure:
+    """T_95 (sim s) against the team size: every run as a dot, the mean as a line, per
+    planner; runs that never reached 95 % are left out (their count is in the table)."""
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    by_nav: dict[str, dict[int, list[float]]] = {}
+    for r in runs:
+        case = r["case"]
+        t95 = r["results"].get("t95_s")
+        if case["world"] != world or t95 is None:
+            continue
+        by_nav.setdefault(case["nav"], {}).setdefault(int(case.get("vehicles", 1)), []).append(t95)
+    for nav, sizes in sorted(by_nav.items()):
+        label, color = NAV_STYLE.get(nav, (nav, "tab:purple"))
+        ns = sorted(sizes)
+        for n in ns:
+            ax.scatter([n] * len(sizes[n]), sizes[n], color=color, s=12, alpha=0.5)
+        ax.plot(ns, [float(np.mean(sizes[n])) for n in ns], color=color, marker="o", label=label)
+    ax.set_xlabel("vehicles")
+    ax.set_ylabel("T_95 [sim s]")
+    ax.set_xticks(sorted({n for s in by_nav.values() for n in s}))
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    if by_nav:
+        ax.legend()
+    ax.set_title(f"{world}: time to 95 % coverage against team size")
+    fig.tight_layout()
+    return fig
+
+
 def _finish_coverage_axes(fig: Figure, ax, xlabel: str, title: str) -> None:
     """The completion line, labels, limits, grid and legend of a coverage plot."""
     ax.axhline(0.95, color="black", lw=0.8, ls="--", label="completion (0.95)")

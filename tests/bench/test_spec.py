@@ -58,3 +58,29 @@ def test_run_key_is_the_key_of_stores_made_before():
     assert run_key(slam, {"seed": 2}, {"name": "map1"}, CODE) == (
         "3bded00987408e754ff77a1c786230501c9ee8eec1080ec3485fad90b08f0be7"
     )
+
+
+def test_a_team_spec_round_trips_and_names_its_size():
+    team = RunSpec.nav("map2", "target", 4, 0, (), vehicles=3)
+    assert team.as_dict()["vehicles"] == 3
+    assert RunSpec.from_dict(team.as_dict()) == team
+    assert team.case() == {"world": "map2", "nav": "target", "start": 4, "seed": 0, "vehicles": 3}
+    single = RunSpec.nav("map2", "target", 4, 0)
+    assert "vehicles" not in single.as_dict() and "vehicles" not in single.case()
+
+
+def test_the_speedup_table_divides_by_the_same_start():
+    from slam_uav.eval.team_bench import speedup_markdown, speedup_ratios
+
+    def row(n, start, t95):
+        nav = "target" if n == 1 else f"target x{n}"
+        return {"world": "w", "nav": nav, "start": start, "seed": 0, "vehicles": n,
+                "t95_s": t95, "completed": True, "collisions": 0, "distance_m": 10.0,
+                "min_separation_m": 2.0 if n > 1 else None, "overlap_rate": 0.2,
+                "comms_bytes_sent": 1e6}  # fmt: skip
+
+    rows = [row(1, 0, 100.0), row(1, 1, 200.0), row(2, 0, 60.0), row(2, 1, 80.0)]
+    assert speedup_ratios(rows)[("w", "target", 2)] == [0.6, 0.4]
+    table = speedup_markdown(rows)
+    assert "| w | target | 2 | 2 | 2 | 0 | 70.0 ± 14.1 (2/2) | 0.50 [0.40, 0.60] |" in table
+    assert speedup_markdown([row(1, 0, 100.0)]) == ""
