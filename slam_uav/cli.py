@@ -184,7 +184,7 @@ def run_cmd(
     cfg = load_config(config, overrides)
     team = _team_starts(world, start, vehicles, starts)
     if team is not None:
-        _run_team(world, nav, team, cfg, out, quiet)
+        _run_team(world, nav, team, cfg, out, (rrd, no_rrd), quiet)
         return
     out_dir = out if out is not None else _run_dir(world, nav, start, seed)
     rrd_path = None if no_rrd else (rrd if rrd is not None else out_dir / "run.rrd")
@@ -222,8 +222,17 @@ def _team_starts(world: str, start: int, vehicles: int, starts: str | None) -> l
     return None if len(chosen) == 1 and chosen == [start] else chosen
 
 
-def _run_team(world: str, nav: str, starts: list[int], cfg, out: Path | None, quiet: bool) -> None:
-    """Fly a team mission, print its summary (a line per vehicle too)."""
+def _run_team(
+    world: str,
+    nav: str,
+    starts: list[int],
+    cfg,
+    out: Path | None,
+    recording: tuple[Path | None, bool],
+    quiet: bool,
+) -> None:
+    """Fly a team mission, print its summary (a line per vehicle too); ``recording``: the
+    --rrd path (default OUT/run.rrd) and --no-rrd."""
     from slam_uav.mission.outputs import run_team_mission
 
     label = "-".join(map(str, starts))
@@ -234,6 +243,8 @@ def _run_team(world: str, nav: str, starts: list[int], cfg, out: Path | None, qu
             f"{Path(world).stem}-{nav.rpartition(':')[2]}-team{label}-seed{cfg.seed}"
         )
     )
+    rrd, no_rrd = recording
+    rrd_path = None if no_rrd else (rrd if rrd is not None else out_dir / "run.rrd")
     progress = _mission_progress(disable=quiet or not console.is_terminal)
     with progress:
         total_s = cfg.mission.time_limit_for(Path(world).stem)
@@ -242,7 +253,7 @@ def _run_team(world: str, nav: str, starts: list[int], cfg, out: Path | None, qu
         def report(t: float, rtf: float) -> None:
             progress.update(task, completed=t, rtf=f"{rtf:.1f}x real time")
 
-        outcome = run_team_mission(world, nav, starts, cfg, out_dir, report)
+        outcome = run_team_mission(world, nav, starts, cfg, out_dir, rrd_path, report)
     r = outcome.results
     table = Table(title=f"team mission {out_dir}", show_header=False)
     for key in (*RUN_SUMMARY_KEYS, *TEAM_SUMMARY_KEYS):
@@ -251,11 +262,11 @@ def _run_team(world: str, nav: str, starts: list[int], cfg, out: Path | None, qu
     for u in r["uav"]:
         out_console.print(
             f"uav{u['index']} start {u['start']}: {u['distance_m']} m, {u['collisions']} "
-            f"collisions, ATE {u['ate_rmse_m']} m, ended {u['end_reason']}",
+            f"collisions, ATE {u['ate_rmse_m']} m, planner ended: {u['end_reason'] or 'no'}",
             markup=False,
             highlight=False,
         )
-    out_console.print(f"wrote {out_dir / 'results.json'} (no recording for teams yet)")
+    out_console.print(f"wrote {out_dir / 'results.json'}" + (f", {rrd_path}" if rrd_path else ""))
 
 
 def _run_dir(world: str, nav: str, start: int, seed: int) -> Path:

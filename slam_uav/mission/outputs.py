@@ -17,6 +17,7 @@ from slam_uav.mission.mission import Mission, MissionOutcome
 from slam_uav.mission.recording import yaw_quaternions
 from slam_uav.mission.team_mission import TeamMission
 from slam_uav.viz.recorder import RerunRecorder
+from slam_uav.viz.team_recorder import TeamRerunRecorder
 from slam_uav.world.world_source import resolve_world
 from slam_uav.world.world_spec import WorldSpec
 
@@ -103,13 +104,21 @@ def run_team_mission(
     starts: list[int],
     cfg: Config,
     out_dir: Path,
+    rrd_path: Path | None = None,
     progress: Callable[[float, float], None] | None = None,
 ) -> MissionOutcome:
     """Validate inputs, fly one team mission (``starts``: one world start per vehicle), write
-    its outputs into ``out_dir``."""
+    its outputs into ``out_dir`` (and its recording to ``rrd_path``)."""
     spec = world if isinstance(world, WorldSpec) else resolve_world(world)
     mission = TeamMission(spec, nav, starts, cfg, progress=progress)  # validates first
     prepare_output_dir(out_dir)
-    outcome = mission.run()
+    if rrd_path is not None:
+        prepare_output_dir(rrd_path.parent)
+        team = "-".join(map(str, starts))
+        mission.recorder = TeamRerunRecorder(
+            rrd_path, len(starts), recording_id=f"{spec.name}-{nav}-team{team}-{cfg.seed}"
+        )
+    with mission.recorder:
+        outcome = mission.run()
     write_team_outputs(outcome, out_dir)
     return outcome

@@ -32,9 +32,10 @@ from slam_uav.config import Config
 from slam_uav.errors import UserError
 from slam_uav.mission.evaluation import VehicleEvaluation
 from slam_uav.mission.mission import Mission, MissionOutcome
-from slam_uav.mission.recording import ProgressHook
+from slam_uav.mission.recording import ProgressHook, recording_schedule
 from slam_uav.mission.team_evaluation import TeamEvaluation
 from slam_uav.mission.team_hook import TeamHook
+from slam_uav.mission.team_recording import TeamRecordingHook
 from slam_uav.mission.team_results import TeamParts, build_team_results
 from slam_uav.mission.vehicle import Vehicle
 from slam_uav.sim.radio import RadioChannel, RayWallCounter
@@ -104,10 +105,15 @@ class TeamMission(Mission):
                 vehicle.team = hook
                 hooks.append(hook)
             progress = ProgressHook(self.progress, cfg.physics.rate_hz, wall_start)
+            self._recording = TeamRecordingHook(
+                self.recorder, recording_schedule(cfg), sim.quad.lidar_offset_m
+            )
+            self._recording.start(self.spec)
             reason = self._team_loop(sim, vehicles, evaluations, team_eval, radio, hooks, progress)
             wall = time.perf_counter() - wall_start
             parts = TeamParts(vehicles, evaluations, team_eval, radio, [h.link for h in hooks])
             results = build_team_results(self._identity(), self.starts, parts, reason, sim.t, wall)
+            self._recording.finish(sim.t, team_eval)
             return MissionOutcome(
                 results,
                 evaluations[0].trajectory,
@@ -154,6 +160,7 @@ class TeamMission(Mission):
                 return reason
             for vehicle, _, i in triples:
                 vehicle.control(outs[i], schedule)
+            self._recording.after_step(outs, vehicles, evaluations, team_eval)
             progress.after_step(outs[0], time.perf_counter)
             if reason := end.after_step(t):
                 return reason
@@ -172,6 +179,7 @@ class TeamMission(Mission):
             got = radio.receive(t, i)
             if got:
                 hook.link.receive(t, [d.payload for d in got])
+                self._recording.note_deliveries(got, outs)
         if not self.schedule.due("nav", k):
             return
         for i, hook in enumerate(hooks):

@@ -67,6 +67,7 @@ def build_team_results(
     own_grids = [v.estimator.grid for v in parts.vehicles if _aligned(v)]
     comms = {
         **parts.radio.stats.as_dict(),
+        "messages_in_flight_at_end": parts.radio.in_flight(),
         "scans_resent": sum(link.resent for link in parts.links),
         "scan_duplicates": sum(link.shared.duplicates for link in parts.links),
     }

@@ -160,6 +160,11 @@ class RadioChannel:
             heapq.heappush(self._arrivals, item)
         return [d for *_, d in mine]
 
+    def in_flight(self) -> int:
+        """Messages handed to the channel whose fate is not decided yet (queued or on the
+        air; a broadcast counts once)."""
+        return len(self._on_air)
+
     def in_range(self, a_xyz: np.ndarray, b_xyz: np.ndarray) -> bool:
         """Whether the link budget closes between two positions (world m)."""
         a, b = np.asarray(a_xyz, dtype=float), np.asarray(b_xyz, dtype=float)

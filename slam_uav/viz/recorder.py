@@ -283,6 +283,7 @@ class RerunRecorder(NullRecorder):
         *,
         arm_length_m: float = 0.12,
         nav_z_m: float = 0.05,
+        single_vehicle: bool = True,
     ) -> None:
         """Open the recording; ``arm_length_m`` sizes the airframe marker (centre to rotor).
 
@@ -303,10 +304,12 @@ class RerunRecorder(NullRecorder):
             remove_quietly(self._tmp)
             raise
         self._rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-        self._log_airframe("world/truth/uav/body", arm_length_m, TRUTH_COLOR)
-        self._log_airframe("world/est/uav/body", arm_length_m, EST_COLOR)
-        self._log_marker("world/truth/uav/marker", TRUTH_COLOR, 5.0, None)
-        self._log_marker("world/est/uav/marker", EST_COLOR, 8.0, "UAV")
+        self._arm_m = arm_length_m
+        if single_vehicle:  # a team's vehicles live under world/uav/<i> (viz/team_recorder.py)
+            self._log_airframe("world/truth/uav/body", arm_length_m, TRUTH_COLOR)
+            self._log_airframe("world/est/uav/body", arm_length_m, EST_COLOR)
+            self._log_marker("world/truth/uav/marker", TRUTH_COLOR, 5.0, None)
+            self._log_marker("world/est/uav/marker", EST_COLOR, 8.0, "UAV")
         self._bounds: np.ndarray | None = None
         self._extra_groups: list[MetricGroup] = []
         self._counters: dict[str, deque[tuple[float, float]]] = {}

@@ -19,7 +19,7 @@ from slam_uav.world.world_source import resolve_world
 def team_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("team")
     cfg = load_config(None, ["seed=0", "mission.max_time_s=90"])
-    outcome = run_team_mission("small", "target", [0, 8], cfg, out)
+    outcome = run_team_mission("small", "target", [0, 8], cfg, out, rrd_path=out / "run.rrd")
     return outcome, out
 
 
@@ -34,7 +34,11 @@ def test_two_vehicles_map_the_small_world(team_run):
     assert r["map_precision"] > 0.9 and r["map_recall"] > 0.9
     c = r["comms"]
     assert c["messages_sent"] > 20 and c["bytes_sent"] > 10_000
-    assert c["messages_delivered"] + c["messages_dropped"] >= c["messages_sent"]
+    # two vehicles: each message has one receiver, and its fate is known or still open
+    assert (
+        c["messages_delivered"] + c["messages_dropped"] + c["messages_in_flight_at_end"]
+        == (c["messages_sent"])
+    )
     for u in r["uav"]:
         assert u["ate_rmse_m"] < 0.1 and u["distance_m"] > 1.0
     # both flew: neither sat at its start while the other did the work
@@ -54,3 +58,20 @@ def test_spread_starts_take_the_farthest_start_each_time():
     assert chosen[1] == max(range(len(d)), key=d.__getitem__)
     with pytest.raises(UserError, match="starts"):
         spread_starts(spec, len(spec.starts) + 1)
+
+
+@pytest.mark.slow
+def test_the_recording_has_each_vehicle_and_the_messages(team_run):
+    import rerun as rr
+
+    _, out = team_run
+    paths = {
+        c.entity_path
+        for c in rr.chunk.RrdReader(out / "run.rrd").stream().to_chunks()
+        if not c.is_empty
+    }
+    for i in (0, 1):
+        for part in ("est", "truth", "est/body", "lidar", "truth_path"):
+            assert f"/world/uav/{i}/{part}" in paths, (i, part)
+    assert "/world/team/messages" in paths and "/world/map/occupancy" in paths
+    assert "/world/est/uav" not in paths  # no single-vehicle entities in a team recording
