@@ -14,6 +14,10 @@ NEW_FIELDS = [
     "t90_s", "t95_s", "coverage_per_m", "coverage_per_s", "replans", "replan_ms_median",
     "replan_ms_p95",
 ]  # fmt: skip
+TEAM_FIELDS = [
+    "vehicles", "min_separation_m", "overlap_rate", "comms_bytes_sent", "comms_messages_dropped",
+]  # fmt: skip
+"""Issue 16's columns, appended after issue 15's."""
 
 
 def run(nav: str, start: int, t95: float | None, replans: dict | None) -> dict:
@@ -31,7 +35,7 @@ def run(nav: str, start: int, t95: float | None, replans: dict | None) -> dict:
 
 
 def test_new_columns_are_appended_after_the_existing_ones():
-    assert nav_bench.CSV_FIELDS == OLD_FIELDS + NEW_FIELDS
+    assert nav_bench.CSV_FIELDS == OLD_FIELDS + NEW_FIELDS + TEAM_FIELDS
 
 
 def test_rows_hold_the_metrics_and_the_table_shows_them():
