@@ -75,3 +75,14 @@ def test_the_recording_has_each_vehicle_and_the_messages(team_run):
             assert f"/world/uav/{i}/{part}" in paths, (i, part)
     assert "/world/team/messages" in paths and "/world/map/occupancy" in paths
     assert "/world/est/uav" not in paths  # no single-vehicle entities in a team recording
+
+
+def test_one_vehicle_is_the_single_vehicle_run():
+    """``--vehicles 1`` (and ``--starts`` naming only ``--start``) fly today's Mission, whose
+    results the golden tests pin; a team needs two starts or more."""
+    from slam_uav.cli import _team_starts
+
+    assert _team_starts("small", 0, 1, None) is None
+    assert _team_starts("small", 3, 1, "3") is None
+    assert _team_starts("small", 0, 2, None) == spread_starts(resolve_world("small"), 2, 0)
+    assert _team_starts("small", 0, 1, "4,2") == [4, 2]
