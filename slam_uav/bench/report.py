@@ -45,11 +45,21 @@ def nav_report(runs: list[dict[str, Any]], out: Path) -> str:
 
 
 def _team_figures(runs: list[dict[str, Any]], world: str, out: Path) -> None:
-    """WORLD_team_t95.png: T_95 against the team size, per planner."""
-    from slam_uav.viz.figures import plot_team_t95
-    from slam_uav.world.world_source import world_label
+    """WORLD_team_t95.png (T_95 against the team size, per planner) and per team size
+    WORLD_teamN_trajectories.png (each vehicle's path in its colour)."""
+    from slam_uav.viz.figures import plot_team_t95, plot_team_trajectories
+    from slam_uav.world.truth_map import truth_raster
+    from slam_uav.world.world_source import resolve_world, world_label
 
-    files.save_figure(plot_team_t95(runs, world), out / f"{world_label(world)}_team_t95.png")
+    label = world_label(world)
+    files.save_figure(plot_team_t95(runs, world), out / f"{label}_team_t95.png")
+    raster = truth_raster(resolve_world(world))
+    sizes = {int(r["case"].get("vehicles", 1)) for r in runs if r["case"]["world"] == world}
+    for n in sorted(sizes - {1}):
+        fig = plot_team_trajectories(
+            runs, world, n, raster.occupied, raster.origin_xy_m, raster.resolution_m
+        )
+        files.save_figure(fig, out / f"{label}_team{n}_trajectories.png")
 
 
 def _nav_figures(runs: list[dict[str, Any]], world: str, out: Path) -> None:

@@ -169,6 +169,59 @@ def plot_nav_coverage(runs: list[dict[str, Any]], world: str) -> Figure:
     return fig
 
 
+TEAM_PATH_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:cyan",
+                    "tab:olive", "tab:pink", "tab:red")  # fmt: skip
+"""Vehicle i's colour in the team figures (as in the recording's order)."""
+
+
+def plot_team_trajectories(
+    runs: list[dict[str, Any]],
+    world: str,
+    vehicles: int,
+    occupied: np.ndarray,
+    origin_xy_m: tuple[float, float],
+    resolution_m: float,
+) -> Figure:
+    """One panel per team run of ``vehicles`` on ``world``: the walls and each vehicle's true
+    path in its own colour, its start marked."""
+    sel = [
+        r
+        for r in runs
+        if r["case"]["world"] == world and int(r["case"].get("vehicles", 1)) == vehicles
+    ]
+    sel.sort(key=lambda r: (r["case"]["nav"], r["case"]["start"], r["case"]["seed"]))
+    cols = min(5, max(1, len(sel)))
+    rows = max(1, -(-len(sel) // cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.6 * rows), squeeze=False)
+    h, w = occupied.shape
+    extent = (
+        origin_xy_m[0],
+        origin_xy_m[0] + w * resolution_m,
+        origin_xy_m[1],
+        origin_xy_m[1] + h * resolution_m,
+    )
+    for ax in axes.ravel()[len(sel) :]:
+        ax.axis("off")
+    for ax, r in zip(axes.ravel(), sel, strict=False):
+        ax.imshow(occupied, origin="lower", extent=extent, cmap="Greys", interpolation="nearest")
+        for i, path in enumerate(r.get("paths_xy") or [r["path_xy"]]):
+            xy = np.asarray(path, dtype=float).reshape(-1, 2)
+            if len(xy):
+                color = TEAM_PATH_COLORS[i % len(TEAM_PATH_COLORS)]
+                ax.plot(xy[:, 0], xy[:, 1], color=color, lw=0.9)
+                ax.plot(xy[0, 0], xy[0, 1], "o", color=color, ms=4)
+        res = r["results"]
+        ax.set_title(
+            f"{r['case']['nav']} from {res.get('starts')}: T_95 {res.get('t95_s')} s", fontsize=8
+        )
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.suptitle(f"{world}: teams of {vehicles}, each vehicle's true path in its colour")
+    fig.tight_layout()
+    return fig
+
+
 def plot_team_t95(runs: list[dict[str, Any]], world: str) -> Figure:
     """T_95 (sim s) against the team size: every run as a dot, the mean as a line, per
     planner; runs that never reached 95 % are left out (their count is in the table)."""
