@@ -30,6 +30,19 @@ def nav_run(start: int, nav: str) -> dict:
     }  # fmt: skip
 
 
+def team_run(start: int, vehicles: int, t95: float) -> dict:
+    """A finished team mission as the nav runner returns it (numbers made up)."""
+    run = nav_run(start, "target")
+    run["case"] = RunSpec.nav("small", "target", start, 0, vehicles=vehicles).case()
+    run["results"] |= {
+        "t95_s": t95, "vehicles": vehicles, "starts": list(range(vehicles)),
+        "min_separation_m": 1.5, "overlap_rate": 0.2,
+        "comms": {"bytes_sent": 2_000_000, "messages_dropped": 3},
+    }  # fmt: skip
+    run["paths_xy"] = [[[0.0, 0.0], [1.0, 0.5 * i]] for i in range(vehicles)]
+    return run
+
+
 def slam_run(variant: str) -> dict:
     """A finished tour as the SLAM runner returns it (numbers made up)."""
     slam = {"ate_odometry_m": 0.1, "ate_trilateration_m": 0.5, "ate_fused_m": 0.02}
@@ -51,6 +64,24 @@ def test_nav_report_writes_the_named_files(tmp_path):
     assert json.loads((tmp_path / "runs.json").read_text()) == runs
     assert (tmp_path / "results.csv").read_text().splitlines()[0].startswith("world,nav,start")
     assert (tmp_path / "small_stops.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_a_team_sweep_adds_the_speedup_table_and_the_team_figures(tmp_path):
+    singles = [nav_run(s, "target") for s in (0, 1)]
+    for r, t95 in zip(singles, (100.0, 80.0), strict=True):
+        r["results"]["t95_s"] = t95
+    runs = singles + [team_run(0, 2, 55.0), team_run(1, 2, 60.0)]
+    table = report_of("nav", runs, tmp_path)
+    assert "## Teams: speed-up against one vehicle" in table
+    assert "| small | target | 2 | 2 | 1 | 0 | 57.5 ± 3.5 (2/2) | 0.65 [0.55, 0.75] |" in table
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {"small_team_t95.png", "small_team2_trajectories.png"} <= names
+    assert "small_trajectories.png" in names  # the single runs' own figures stay
+    header = (tmp_path / "results.csv").read_text().splitlines()[0].split(",")
+    assert header[-5:] == [
+        "vehicles", "min_separation_m", "overlap_rate", "comms_bytes_sent",
+        "comms_messages_dropped",
+    ]  # fmt: skip
 
 
 def test_slam_report_writes_the_named_files_without_the_series(tmp_path):
