@@ -113,6 +113,24 @@ def solve_open_atsp_first(cost: np.ndarray, first: int, runs: int = 1) -> list[i
     return [0, *[nodes[m] for m in sub_order]]
 
 
+def team_route(cost: np.ndarray, mates: int, runs: int = 1) -> list[int]:
+    """This vehicle's share of the team's frontier tour: the min-sum open multiple TSP with one
+    route from each vehicle's node, as one open ATSP (the standard transformation). Nodes: 0
+    this vehicle, ``1 .. mates`` its teammates, the rest the clusters; ``cost`` (N, N) s with
+    the teammates' rows their travel times. Entering a teammate's node costs nothing (the
+    route before it ends there, the teammate's starts), so the tour from node 0 visits first
+    the clusters this vehicle serves best: they are returned (node indices, in order); empty
+    when the teammates serve every cluster more cheaply."""
+    c = np.where(np.isfinite(cost), cost, UNREACHABLE_S).astype(float)
+    c[:, 1 : mates + 1] = 0.0
+    mine: list[int] = []
+    for n in solve_open_atsp(c, runs)[1:]:
+        if n <= mates:
+            break
+        mine.append(n)
+    return mine
+
+
 def solve_ortools(cost: np.ndarray, time_limit_s: float = 0.0) -> list[int]:
     """The same open path by OR-Tools routing (for the solver comparison only): cheapest-arc
     first solution, improved by guided local search when ``time_limit_s`` > 0."""

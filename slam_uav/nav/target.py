@@ -104,6 +104,7 @@ class TargetPlanner:
         self.goals_dropped = 0
         self.team_yields = 0  # goals given up to a teammate of higher priority
         self._in_team = False
+        self._team = None  # the step's team view (None alone)
         self._last_check_t = -math.inf
         self._best_dist = math.inf
         self._best_t = 0.0
@@ -118,6 +119,7 @@ class TargetPlanner:
     def step(self, inp: NavInput) -> VelocityCommand:
         here = np.array([inp.pose.x, inp.pose.y])
         self._in_team |= inp.team is not None
+        self._team = inp.team
         if self.done:
             return self._hover()
         if self._look.active:

@@ -16,7 +16,11 @@ On the estimated grid's planning lattice (:mod:`slam_uav.nav.planning_grid`), ea
 4. **tour**: the open asymmetric TSP from the vehicle through one viewpoint per cluster
    (LKH-3 via elkai; why in :mod:`slam_uav.nav.atsp`). The current goal is kept unless the
    new tour is cheaper than the tour that keeps it first by ``switch_margin``
-   (no oscillation between two goals);
+   (no oscillation between two goals). In a team (``NavInput.team``) the tour is split
+   between the vehicles: the teammates' reported positions join the cost matrix and the
+   min-sum open multiple TSP from every vehicle (:func:`~slam_uav.nav.atsp.team_route`)
+   gives this vehicle the clusters it serves best (its current goal's first while it stays
+   its own); when the teammates serve every cluster more cheaply it flies its own tour;
 5. **refinement**: the viewpoints of the next ``refine_clusters`` clusters of the tour are
    re-picked (dynamic programming over their candidate viewpoints, straight-line times) to
    minimise the time through them; the first is the goal.
@@ -41,7 +45,7 @@ import numpy as np
 from pydantic import Field
 
 from slam_uav.config import TargetConfig
-from slam_uav.nav.atsp import path_cost, solve_open_atsp, solve_open_atsp_first
+from slam_uav.nav.atsp import path_cost, solve_open_atsp, solve_open_atsp_first, team_route
 from slam_uav.nav.base import (
     NavInput,
     NavVisuals,
@@ -132,6 +136,10 @@ class TspConfig(TargetConfig):
         0.6, gt=0.0, le=10.0, description="speed on a curve of radius R: sqrt(this * R)"
     )
     path_step_m: float = Field(0.2, gt=0.01, le=2.0, description="spacing of the flown path")
+
+
+MATE_SNAP_M = 1.0
+"""A teammate's reported position is moved to the nearest flyable lattice cell within this."""
 
 
 class TspPlanner(TargetPlanner):
@@ -275,13 +283,23 @@ class TspPlanner(TargetPlanner):
         goal's cluster ``kept`` stays first unless another tour saves ``switch_margin`` of
         the time and ``switch_min_s``."""
         cfg = self.cfg
-        nodes = np.vstack([here, *[self.views[i].xy[0] for i in live]])
-        yaws = np.array([yaw, *[self.views[i].yaw[0] for i in live]])
+        mates = self._mate_nodes(pg)
+        m = len(mates)
+        nodes = np.vstack([here, *mates, *[self.views[i].xy[0] for i in live]])
+        yaws = np.array([yaw, *np.zeros(m), *[self.views[i].yaw[0] for i in live]])
         start = pg.nearest_flyable(here, pg.required_clearance_m + pg.resolution_m)
         if start is None:
             start = tuple(int(v[0]) for v in pg.cell_of(here[None, :]))
         lengths = path_lengths(pg, nodes, start, cfg.cost_lattice_factor)
         cost = travel_costs(lengths, yaws, cfg.max_speed_mps, cfg.max_yaw_rate_rps)
+        if m:
+            cost[1 : m + 1] = lengths[1 : m + 1] / cfg.max_speed_mps  # teammates: no heading
+            mine = self._team_share(cost, m, live, kept)
+            if mine:
+                self.tour_xy = np.vstack([here, *[self.views[i].xy[0] for i in mine]])
+                return mine
+            solo = [0, *range(m + 1, len(nodes))]  # the teammates serve all: fly the own tour
+            nodes, cost = nodes[solo], cost[np.ix_(solo, solo)]
         order = solve_open_atsp(cost)
         self.tour_solves += 1
         k = None if kept is None else live.index(kept) + 1
@@ -294,6 +312,29 @@ class TspPlanner(TargetPlanner):
                 order = alt
         self.tour_xy = nodes[order]
         return [live[n - 1] for n in order[1:]]
+
+    def _mate_nodes(self, pg: PlanningGrid) -> np.ndarray:
+        """The teammates heard from, on the lattice (their nearest flyable cell within 1 m;
+        one without is left out), map frame (M, 2)."""
+        team = self._team
+        if team is None or not len(team.ids):
+            return np.zeros((0, 2))
+        cells = [pg.nearest_flyable(xy, MATE_SNAP_M) for xy in team.positions_xy]
+        found = [c for c in cells if c is not None]
+        if not found:
+            return np.zeros((0, 2))
+        rows, cols = np.array(found).T
+        return pg.centre_of(rows, cols)
+
+    def _team_share(self, cost: np.ndarray, m: int, live: list[int], kept: int | None) -> list[int]:
+        """This vehicle's clusters of the team tour (:func:`~slam_uav.nav.atsp.team_route`),
+        the current goal's cluster first while it is still this vehicle's."""
+        self.tour_solves += 1
+        mine = [live[n - 1 - m] for n in team_route(cost, m)]
+        if kept is not None and kept in mine:
+            mine.remove(kept)
+            mine.insert(0, kept)
+        return mine
 
     def _goal_cluster(self, keep: np.ndarray | None, live: list[int]) -> int | None:
         """The live cluster the current goal ``keep`` serves: the one sharing most frontier

@@ -256,3 +256,25 @@ def test_coarse_cost_graph_connects_what_the_lattice_connects(seed):
         ok = np.isfinite(fine)
         slack = 2 * 2 * factor * 0.1  # a coarse cell's diagonal at each end, generously
         assert (np.abs(coarse[ok] - fine[ok]) <= slack + 0.1 * fine[ok]).all()
+
+
+def test_the_team_tour_gives_each_vehicle_the_clusters_it_serves_best():
+    from slam_uav.nav.atsp import team_route
+
+    # me at x = 0, a teammate at x = 10, clusters at x = 1, 2 (mine) and 9, 11 (its)
+    xs = np.array([0.0, 10.0, 1.0, 2.0, 9.0, 11.0])
+    cost = np.abs(xs[:, None] - xs[None, :])
+    assert team_route(cost, 1) == [2, 3]
+    # with the teammate far away, every cluster is mine, in tour order
+    xs_far = np.array([0.0, 100.0, 1.0, 2.0, 9.0, 11.0])
+    assert team_route(np.abs(xs_far[:, None] - xs_far[None, :]), 1) == [2, 3, 4, 5]
+    # a teammate on top of every cluster leaves me none
+    xs_near = np.array([-50.0, 5.0, 4.0, 5.0, 6.0])
+    assert team_route(np.abs(xs_near[:, None] - xs_near[None, :]), 1) == []
+    # LKH on a larger instance splits the same way (two teammates, nine clusters)
+    rng = np.random.default_rng(0)
+    starts = np.array([[0.0, 0.0], [30.0, 0.0], [0.0, 30.0]])
+    clusters = np.vstack([s + rng.uniform(-3, 3, (3, 2)) for s in starts])
+    pts = np.vstack([starts, clusters])
+    cost = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
+    assert sorted(team_route(cost, 2)) == [3, 4, 5]
