@@ -86,7 +86,7 @@ def row_of(run: dict[str, Any]) -> dict[str, Any]:
     return row
 
 
-def _mean_sd(values: list[float], digits: int = 1) -> str:
+def mean_sd(values: list[float], digits: int = 1) -> str:
     vals = [float(v) for v in values if v is not None and np.isfinite(v)]
     if not vals:
         return "n/a"
@@ -159,12 +159,12 @@ def _algorithm_line(world: str, nav: str, nr: list[dict[str, Any]]) -> str:
     ended = ", ".join(f"{k} {v}" for k, v in sorted(reasons.items()))
     return (
         f"| {NAV_LABELS.get(nav, nav)} | {done}/{len(nr)} | "
-        f"{_mean_sd([r['distance_m'] for r in nr])} | "
-        f"{_mean_sd([r['sim_time_s'] for r in nr])} | {pd} | {pt} | "
-        f"{_mean_sd([r['coverage'] for r in nr], 3)} | "
+        f"{mean_sd([r['distance_m'] for r in nr])} | "
+        f"{mean_sd([r['sim_time_s'] for r in nr])} | {pd} | {pt} | "
+        f"{mean_sd([r['coverage'] for r in nr], 3)} | "
         f"{sum(int(r['collisions'] or 0) for r in nr)} | "
-        f"{_mean_sd([r['stops'] for r in nr])} | "
-        f"{_mean_sd([r['ate_rmse_m'] for r in nr], 3)} | {ended} | "
+        f"{mean_sd([r['stops'] for r in nr])} | "
+        f"{mean_sd([r['ate_rmse_m'] for r in nr], 3)} | {ended} | "
         f"{_reached(nr, 't90_s')} | {_reached(nr, 't95_s')} | "
         f"{_percent(nr, 'coverage_per_m')} | {_percent(nr, 'coverage_per_s')} | "
         f"{_replans(nr)} | {_replan_ms(nr)} |\n"
@@ -174,20 +174,20 @@ def _algorithm_line(world: str, nav: str, nr: list[dict[str, Any]]) -> str:
 def _reached(rows: list[dict[str, Any]], key: str) -> str:
     """Mean ± sd of ``key`` (a time to coverage) over the runs that reached it, and how many."""
     times = [r.get(key) for r in rows if r.get(key) is not None]
-    text = _mean_sd(times) if times else "–"
+    text = mean_sd(times) if times else "–"
     return f"{text} ({len(times)}/{len(rows)})"
 
 
 def _percent(rows: list[dict[str, Any]], key: str) -> str:
     """Mean ± sd of a coverage rate ``key`` (fraction per m or per s) in percent."""
     values = [100.0 * r[key] for r in rows if r.get(key) is not None]
-    return _mean_sd(values, 2) if values else "–"
+    return mean_sd(values, 2) if values else "–"
 
 
 def _replans(rows: list[dict[str, Any]]) -> str:
     """Mean ± sd of the replans over the runs; – when no run reports them."""
     counts = [r.get("replans") for r in rows if r.get("replans") is not None]
-    return _mean_sd(counts) if counts else "–"
+    return mean_sd(counts) if counts else "–"
 
 
 def _replan_ms(rows: list[dict[str, Any]]) -> str:

@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from slam_uav.eval.nav_bench import mean_sd
+
 NOTE = (
     "T_95 ratio = a team's T_95 over one vehicle's from the same start and seed, median "
     "[lowest, highest] over the starts where both reached 95 % coverage. A team of N flies "
@@ -27,15 +29,6 @@ NOTE = (
 
 def _planner(row: dict[str, Any]) -> str:
     return str(row["nav"]).split(" x")[0]
-
-
-def _fmt(values: list[float], digits: int = 1) -> str:
-    vals = [float(v) for v in values if v is not None and np.isfinite(v)]
-    if not vals:
-        return "n/a"
-    if len(vals) == 1:
-        return f"{vals[0]:.{digits}f}"
-    return f"{np.mean(vals):.{digits}f} ± {np.std(vals, ddof=1):.{digits}f}"
 
 
 def speedup_ratios(rows: list[dict[str, Any]]) -> dict[tuple[str, str, int], list[float]]:
@@ -78,13 +71,13 @@ def speedup_markdown(rows: list[dict[str, Any]]) -> str:
         mb = [r["comms_bytes_sent"] / 1e6 for r in gr if r.get("comms_bytes_sent") is not None]
         overlap = [r["overlap_rate"] for r in gr if r.get("overlap_rate") is not None]
         sep = f"{min(seps):.2f}" if seps else "–"
-        team_cols = f"{_fmt(overlap, 2)} | {_fmt(mb, 1)}" if n > 1 else "– | –"
+        team_cols = f"{mean_sd(overlap, 2)} | {mean_sd(mb, 1)}" if n > 1 else "– | –"
         completed = sum(bool(r["completed"]) for r in gr)
         collisions = sum(int(r.get("collisions") or 0) for r in gr)
         out.write(
             f"| {world} | {planner} | {n} | {len(gr)} | {completed} | {collisions} |"
-            f" {_fmt(t95)} ({len(t95)}/{len(gr)}) | {ratio} |"
-            f" {_fmt([r['distance_m'] for r in gr])} | {sep} | {team_cols} |\n"
+            f" {mean_sd(t95)} ({len(t95)}/{len(gr)}) | {ratio} |"
+            f" {mean_sd([r['distance_m'] for r in gr])} | {sep} | {team_cols} |\n"
         )
     out.write("\n")
     return out.getvalue()

@@ -15,6 +15,10 @@ for the map the run writes; if it still does, :attr:`VehicleEvaluation.map_compl
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
+import numpy as np
+
 from slam_uav.eval.collisions import CollisionCounter
 from slam_uav.eval.map_quality import coverage as map_coverage
 from slam_uav.eval.trajectory import TrajectoryLog, path_length_m
@@ -28,11 +32,14 @@ from slam_uav.world.world_spec import WorldSpec
 class CoverageEvaluator:
     """The evaluator's view of the map: coverage of the reachable free space over time."""
 
-    def __init__(self, spec: WorldSpec, start_index: int) -> None:
+    def __init__(self, spec: WorldSpec, start_index: int, more_starts: Sequence[int] = ()) -> None:
+        """``more_starts``: a team's other starts, whose reachable areas join the first's."""
         self.raster = truth_raster(spec)
         self._start_xy = spec.starts[start_index].xy
         self.start_xy = self._start_xy
         self._reachable = reachable_free(self.raster, self._start_xy)
+        for s in more_starts:
+            self._reachable |= reachable_free(self.raster, spec.starts[s].xy)
         self.series: list[list[float]] = []
         self.last: float = 0.0
 
@@ -45,6 +52,11 @@ class CoverageEvaluator:
             self.series.pop()
         self.series.append([round(t, 3), self.last])
         return cov
+
+    @property
+    def reachable(self) -> np.ndarray:
+        """The truth raster's free cells that count (reachable from the start(s))."""
+        return self._reachable
 
     def judge(self, grid) -> float:
         """Coverage (0..1) of the reachable free area that ``grid`` (world frame) knows free."""

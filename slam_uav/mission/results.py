@@ -102,9 +102,7 @@ def build_results(
         "nav_stats": None if vehicle.safety is None else nav_stats(planner, vehicle.safety, label),
         "map_frame": None if est is None else est.map_frame,
         **flight_results(vehicle),
-        "collision_events": [
-            {"t": round(te, 4), "link": name} for te, name in evaluation.collisions.events
-        ],
+        "collision_events": collision_events(evaluation),
         "version": __version__,
         "commit": git_commit(),
     }
@@ -156,6 +154,11 @@ def exploration_results(
         round(sim_time_s, 6),
         registry.check_stats(planner.stats(), label),
     )
+
+
+def collision_events(evaluation: VehicleEvaluation) -> list[dict[str, Any]]:
+    """The vehicle's collisions as results.json lists them: time and what it touched."""
+    return [{"t": round(te, 4), "link": name} for te, name in evaluation.collisions.events]
 
 
 def flight_results(vehicle: Vehicle) -> dict[str, Any]:

@@ -21,15 +21,14 @@ from collections.abc import Sequence
 import numpy as np
 
 from slam_uav.config import Config
-from slam_uav.eval.map_quality import coverage as map_coverage
 from slam_uav.eval.map_quality import known_free_at
+from slam_uav.mission.evaluation import CoverageEvaluator
 from slam_uav.mission.schedule import Schedule
 from slam_uav.mission.vehicle import Vehicle
 from slam_uav.sim.simulator import StepOutput
 from slam_uav.slam.estimator import Estimator
 from slam_uav.team.map_sharing import SharedMap
 from slam_uav.team.messages import KeyframeScan, PoseCorrections
-from slam_uav.world.truth_map import reachable_free, truth_raster
 from slam_uav.world.world_spec import WorldSpec
 
 
@@ -37,17 +36,13 @@ class TeamEvaluation:
     """Merged-map coverage, minimum separation and overlap of a team run."""
 
     def __init__(self, spec: WorldSpec, starts: Sequence[int], cfg: Config) -> None:
-        self.raster = truth_raster(spec)
-        self.start_xy = spec.starts[starts[0]].xy
-        reach = np.zeros(self.raster.occupied.shape, dtype=bool)
-        for s in starts:
-            reach |= reachable_free(self.raster, spec.starts[s].xy)
-        self.reachable = reach
+        self.coverage = CoverageEvaluator(spec, starts[0], starts[1:])
+        self.raster = self.coverage.raster
+        self.start_xy = self.coverage.start_xy
+        self.reachable = self.coverage.reachable
         self.merged = SharedMap(cfg.grid, cfg.slam.rebuild_threshold_m)
         self._merged_keys: list[set[int]] = [set() for _ in starts]
         self._threshold = cfg.mission.coverage_complete
-        self.series: list[list[float]] = []
-        self.last = 0.0
         self.map_complete = False
         self.min_separation_m = float("inf")
         self.min_separation_t: float | None = None
@@ -87,23 +82,17 @@ class TeamEvaluation:
             add_estimator_keyframes(self.merged, i, est, self._merged_keys[i])
         return any_aligned
 
-    def measure(self, t: float, replace_last: bool = False) -> float:
-        cov = self.judge(self.merged.grid)
-        self.last = round(float(cov), 5)
-        if replace_last and self.series:
-            self.series.pop()
-        self.series.append([round(t, 3), self.last])
-        return cov
+    @property
+    def series(self) -> list[list[float]]:
+        return self.coverage.series
 
-    def judge(self, grid) -> float:
-        return map_coverage(
-            grid.values(),
-            grid.origin_xy_m,
-            grid.resolution_m,
-            self.raster,
-            self.start_xy,
-            reachable=self.reachable,
-        )
+    @property
+    def last(self) -> float:
+        return self.coverage.last
+
+    def measure(self, t: float, replace_last: bool = False) -> float:
+        """The merged map's coverage now, into the series."""
+        return self.coverage.measure(t, self.merged.grid, replace_last)
 
     def overlap_rate(self, grids: Sequence) -> float | None:
         """Fraction of the reachable floor known free in some vehicle's own map that more

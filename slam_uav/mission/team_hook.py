@@ -14,6 +14,8 @@ own grid. The launch pose is never used for the map or the estimate.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from slam_uav.mission.vehicle import Vehicle
@@ -49,16 +51,7 @@ class TeamHook:
             grid = self.link.shared.grid
             if self.joined_t is None:
                 self.joined_t = inp.t
-        return NavInput(
-            t=inp.t,
-            pose=inp.pose,
-            covariance=inp.covariance,
-            altitude_m=inp.altitude_m,
-            scan=inp.scan,
-            grid=grid,
-            frame_settled=inp.frame_settled,
-            team=view,
-        )
+        return replace(inp, grid=grid, team=view)
 
     def _view(self, t: float, map_from_world: np.ndarray) -> TeamView:
         mates = self.link.fresh_teammates(t)

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from slam_uav.mission.recording import PATH_DECIMATION, estimated_pose_3d, yaw_quaternions
+from slam_uav.mission.recording import PATH_DECIMATION, estimated_pose_3d
 from slam_uav.mission.schedule import Schedule
 from slam_uav.mission.team_evaluation import TeamEvaluation
 from slam_uav.mission.vehicle import Vehicle
@@ -121,6 +121,3 @@ def _estimate(out: StepOutput, vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray
     if est is not None and est.initialised:
         return estimated_pose_3d(est)
     return out.truth.position_m, out.truth.quaternion_xyzw
-
-
-__all__ = ["TeamRecordingHook", "yaw_quaternions"]

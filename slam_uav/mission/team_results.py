@@ -24,7 +24,13 @@ from slam_uav.eval.map_quality import map_precision_recall
 from slam_uav.eval.slam_metrics import slam_block
 from slam_uav.eval.trajectory import path_length_m
 from slam_uav.mission.evaluation import VehicleEvaluation
-from slam_uav.mission.results import RunIdentity, flight_results, git_commit, nav_stats
+from slam_uav.mission.results import (
+    RunIdentity,
+    collision_events,
+    flight_results,
+    git_commit,
+    nav_stats,
+)
 from slam_uav.mission.team_evaluation import TeamEvaluation
 from slam_uav.mission.vehicle import Vehicle
 from slam_uav.sim.radio import RadioChannel
@@ -150,9 +156,7 @@ def _vehicle_block(
         "end_reason": vehicle.end_reason,
         "distance_m": round(path_length_m(evaluation.trajectory.xyz), 4),
         "collisions": evaluation.collisions.count,
-        "collision_events": [
-            {"t": round(te, 4), "link": name} for te, name in evaluation.collisions.events
-        ],
+        "collision_events": collision_events(evaluation),
         "stops": vehicle.planner.stops,
         "ate_rmse_m": slam["ate_fused_m"],
         "own_map_coverage": own_coverage,

@@ -86,13 +86,7 @@ def plot_nav_trajectories(
 
     navs = _nav_order([r for r in runs if r["case"]["world"] == world])
     fig, axes = plt.subplots(1, len(navs), figsize=(6.5 * len(navs), 5.5), squeeze=False)
-    h, w = occupied.shape
-    extent = (
-        origin_xy_m[0],
-        origin_xy_m[0] + w * resolution_m,
-        origin_xy_m[1],
-        origin_xy_m[1] + h * resolution_m,
-    )
+    extent = raster_extent(occupied, origin_xy_m, resolution_m)
     for ax, nav in zip(axes[0], navs, strict=True):
         ax.imshow(occupied, origin="lower", extent=extent, cmap="Greys", interpolation="nearest")
         label, color = NAV_STYLE.get(nav, (nav, "tab:purple"))
@@ -169,6 +163,19 @@ def plot_nav_coverage(runs: list[dict[str, Any]], world: str) -> Figure:
     return fig
 
 
+def raster_extent(
+    occupied: np.ndarray, origin_xy_m: tuple[float, float], resolution_m: float
+) -> tuple[float, float, float, float]:
+    """imshow's extent (left, right, bottom, top), m, of a raster (rows = y) at its origin."""
+    h, w = occupied.shape
+    return (
+        origin_xy_m[0],
+        origin_xy_m[0] + w * resolution_m,
+        origin_xy_m[1],
+        origin_xy_m[1] + h * resolution_m,
+    )
+
+
 TEAM_PATH_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:cyan",
                     "tab:olive", "tab:pink", "tab:red")  # fmt: skip
 """Vehicle i's colour in the team figures (as in the recording's order)."""
@@ -193,13 +200,7 @@ def plot_team_trajectories(
     cols = min(5, max(1, len(sel)))
     rows = max(1, -(-len(sel) // cols))
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.6 * rows), squeeze=False)
-    h, w = occupied.shape
-    extent = (
-        origin_xy_m[0],
-        origin_xy_m[0] + w * resolution_m,
-        origin_xy_m[1],
-        origin_xy_m[1] + h * resolution_m,
-    )
+    extent = raster_extent(occupied, origin_xy_m, resolution_m)
     for ax in axes.ravel()[len(sel) :]:
         ax.axis("off")
     for ax, r in zip(axes.ravel(), sel, strict=False):
