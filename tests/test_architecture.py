@@ -76,5 +76,6 @@ def test_every_function_reads_in_one_screen():
 def test_the_mission_loop_reads_in_one_screen():
     """The environment loop (sense, evaluate, navigate, control, hooks) stays small: what a
     step does lives in the parts."""
-    sizes = {name: n for name, _, n in _functions(ROOT / "slam_uav" / "mission" / "mission.py")}
-    assert sizes["_loop"] <= MAX_LOOP_LINES
+    for module in ("mission.py", "team_mission.py"):
+        sizes = {name: n for name, _, n in _functions(ROOT / "slam_uav" / "mission" / module)}
+        assert sizes["step"] <= MAX_LOOP_LINES, module  # Episode.step / TeamEpisode.step

@@ -26,9 +26,9 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -48,7 +48,7 @@ from slam_uav.nav.safety import SafetyLayer
 from slam_uav.nav.tour import TourPlanner
 from slam_uav.sim.altitude_filter import AltitudeFilter
 from slam_uav.sim.controller import FlightController
-from slam_uav.sim.simulator import Simulator
+from slam_uav.sim.simulator import Simulator, StepOutput
 from slam_uav.slam.estimator import Estimator
 from slam_uav.types import Pose2
 from slam_uav.viz.recorder import NullRecorder
@@ -96,6 +96,17 @@ def tour_waypoints(spec: WorldSpec, start_index: int, clearance_m: float = 0.45)
     )
 
 
+class MissionHook(Protocol):
+    """Something the loop calls: once when the episode opens, after every physics step (after
+    the recording) and once with the results when it is over."""
+
+    def start(self, spec: WorldSpec, sim: Simulator) -> None: ...
+
+    def after_step(self, out: StepOutput, vehicle: Vehicle, evaluation: VehicleEvaluation): ...
+
+    def finish(self, results: dict[str, Any]) -> None: ...
+
+
 class Mission:
     """A configured run; :meth:`run` flies it to the end and returns the outcome."""
 
@@ -134,6 +145,8 @@ class Mission:
             },
         )
         self.termination = Termination(cfg.mission.time_limit_for(spec.name))
+        #: more hooks the loop calls after each step (e.g. a ROS 2 bag writer)
+        self.hooks: list[MissionHook] = []
 
     @property
     def scripted(self) -> bool:
@@ -141,8 +154,19 @@ class Mission:
         return self.planner_cls is None
 
     def run(self) -> MissionOutcome:
+        """Fly the mission to the end (a reason from the termination rule)."""
+        with self.open_episode() as episode:
+            reason = None
+            while reason is None:
+                reason = episode.step()
+            return episode.finish(reason)
+
+    def open_episode(self) -> Episode:
+        """The mission built and ready to fly, one physics step per :meth:`Episode.step`
+        (close it, or use it as a context manager, to release the simulator)."""
         wall_start = time.perf_counter()
-        with Simulator(self.spec, self.cfg, self.start, self.cfg.seed) as sim:
+        sim = Simulator(self.spec, self.cfg, self.start, self.cfg.seed)
+        try:
             vehicle = self._make_vehicle(sim)
             evaluation = VehicleEvaluation(
                 self.spec,
@@ -153,48 +177,13 @@ class Mission:
             )
             recording = RecordingHook(self.recorder, recording_schedule(self.cfg))
             recording.start(self.spec, sim.quad.lidar_offset_m)
+            for hook in self.hooks:
+                hook.start(self.spec, sim)
             progress = ProgressHook(self.progress, self.cfg.physics.rate_hz, wall_start)
-            reason = self._loop(sim, [vehicle], [evaluation], recording, progress)
-            recording.log_coverage(evaluation)  # a run ended by the evaluator: its last figure
-            wall = time.perf_counter() - wall_start
-            results = build_results(self._identity(), vehicle, evaluation, reason, sim.t, wall)
-            return MissionOutcome(
-                results,
-                evaluation.trajectory,
-                evaluation.collisions.events,
-                vehicle.estimator,
-                sim.quad.uwb_tag_offset_m,
-            )
-
-    def _loop(
-        self,
-        sim: Simulator,
-        vehicles: Sequence[Vehicle],
-        evaluations: Sequence[VehicleEvaluation],
-        recording: RecordingHook,
-        progress: ProgressHook,
-    ) -> str:
-        """Step the world until the termination rule gives a reason; returns it."""
-        schedule, end = self.schedule, self.termination
-        pairs = list(zip(vehicles, evaluations, strict=True))
-        while True:
-            out = sim.step()
-            for vehicle, evaluation in pairs:
-                vehicle.sense(out)
-                evaluation.observe(out, vehicle, schedule)
-            if reason := end.after_evaluation(evaluations):
-                return reason
-            for vehicle, evaluation in pairs:
-                vehicle.navigate(out, schedule)
-                evaluation.after_navigation(out.t, vehicle)
-            if reason := end.after_navigation(vehicles):
-                return reason
-            for vehicle, evaluation in pairs:
-                vehicle.control(out, schedule)
-                recording.after_step(out, vehicle, evaluation)
-            progress.after_step(out, time.perf_counter)
-            if reason := end.after_step(out.t):
-                return reason
+        except BaseException:
+            sim.close()
+            raise
+        return Episode(self, sim, vehicle, evaluation, recording, progress, wall_start)
 
     def _make_vehicle(self, sim: Simulator, index: int = 0) -> Vehicle:
         """Airframe ``index``'s flight stack: its localisation depends on what it flies."""
@@ -256,3 +245,73 @@ class Mission:
             start_xy=start.xy,
             scripted=self.scripted,
         )
+
+
+class Episode:
+    """A mission in flight: the simulator and the parts of :meth:`Mission.open_episode`.
+
+    :meth:`step` advances one physics step through the loop's stages (sense, evaluate,
+    navigate, control, hooks) and returns the termination rule's reason, or None to go on;
+    :meth:`finish` builds the outcome. A Gymnasium environment steps it between its actions.
+    """
+
+    def __init__(
+        self,
+        mission: Mission,
+        sim: Simulator,
+        vehicle: Vehicle,
+        evaluation: VehicleEvaluation,
+        recording: RecordingHook,
+        progress: ProgressHook,
+        wall_start: float,
+    ) -> None:
+        self.mission, self.sim = mission, sim
+        self.vehicle, self.evaluation = vehicle, evaluation
+        self.recording, self.progress = recording, progress
+        self.wall_start = wall_start
+        self.last_out: StepOutput | None = None
+
+    def step(self) -> str | None:
+        """One physics step; the reason the run ends, or None."""
+        mission, vehicle, evaluation = self.mission, self.vehicle, self.evaluation
+        schedule, end = mission.schedule, mission.termination
+        out = self.last_out = self.sim.step()
+        vehicle.sense(out)
+        evaluation.observe(out, vehicle, schedule)
+        if reason := end.after_evaluation([evaluation]):
+            return reason
+        vehicle.navigate(out, schedule)
+        evaluation.after_navigation(out.t, vehicle)
+        if reason := end.after_navigation([vehicle]):
+            return reason
+        vehicle.control(out, schedule)
+        self.recording.after_step(out, vehicle, evaluation)
+        for hook in mission.hooks:
+            hook.after_step(out, vehicle, evaluation)
+        self.progress.after_step(out, time.perf_counter)
+        return end.after_step(out.t)
+
+    def finish(self, reason: str) -> MissionOutcome:
+        """The outcome of a run that ended for ``reason`` (the simulator stays open)."""
+        sim, vehicle, evaluation = self.sim, self.vehicle, self.evaluation
+        self.recording.log_coverage(evaluation)  # a run ended by the evaluator: its last figure
+        wall = time.perf_counter() - self.wall_start
+        results = build_results(self.mission._identity(), vehicle, evaluation, reason, sim.t, wall)
+        for hook in self.mission.hooks:
+            hook.finish(results)
+        return MissionOutcome(
+            results,
+            evaluation.trajectory,
+            evaluation.collisions.events,
+            vehicle.estimator,
+            sim.quad.uwb_tag_offset_m,
+        )
+
+    def close(self) -> None:
+        self.sim.close()
+
+    def __enter__(self) -> Episode:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -82,9 +82,19 @@ class TeamMission(Mission):
         self.starts = starts
 
     def run(self) -> MissionOutcome:
+        """Fly the team to the end (a reason from the termination rule)."""
+        with self.open_episode() as episode:
+            reason = None
+            while reason is None:
+                reason = episode.step()
+            return episode.finish(reason)
+
+    def open_episode(self) -> TeamEpisode:  # type: ignore[override]
+        """The team built and ready to fly, one physics step per :meth:`TeamEpisode.step`."""
         wall_start = time.perf_counter()
         cfg, n = self.cfg, len(self.starts)
-        with Simulator(self.spec, cfg, self.starts, cfg.seed) as sim:
+        sim = Simulator(self.spec, cfg, self.starts, cfg.seed)
+        try:
             vehicles = [self._make_vehicle(sim, i) for i in range(n)]
             floor = list(sim.world.floor_link_names)
             evaluations = [
@@ -95,33 +105,26 @@ class TeamMission(Mission):
             ]
             team_eval = TeamEvaluation(self.spec, self.starts, cfg)
             radio = self._radio(sim, n)
-            rebuild = cfg.slam.rebuild_threshold_m
-            hooks = []
-            for i, vehicle in enumerate(vehicles):
-                launch = self.spec.starts[self.starts[i]]
-                launch_pose = np.array([launch.x, launch.y, math.radians(launch.yaw_deg)])
-                link = TeamLink(i, n, cfg.team, cfg.grid, rebuild)
-                hook = TeamHook(i, vehicle, link, launch_pose)
-                vehicle.team = hook
-                hooks.append(hook)
+            hooks = [self._team_hook(i, vehicle, n) for i, vehicle in enumerate(vehicles)]
             progress = ProgressHook(self.progress, cfg.physics.rate_hz, wall_start)
-            self._recording = TeamRecordingHook(
+            recording = TeamRecordingHook(
                 self.recorder, recording_schedule(cfg), sim.quad.lidar_offset_m
             )
-            self._recording.start(self.spec)
-            reason = self._team_loop(sim, vehicles, evaluations, team_eval, radio, hooks, progress)
-            wall = time.perf_counter() - wall_start
-            parts = TeamParts(vehicles, evaluations, team_eval, radio, [h.link for h in hooks])
-            results = build_team_results(self._identity(), self.starts, parts, reason, sim.t, wall)
-            self._recording.finish(sim.t, team_eval)
-            return MissionOutcome(
-                results,
-                evaluations[0].trajectory,
-                [e for ev in evaluations for e in ev.collisions.events],
-                vehicles[0].estimator,
-                sim.quad.uwb_tag_offset_m,
-                team=parts,
-            )
+            recording.start(self.spec)
+        except BaseException:
+            sim.close()
+            raise
+        parts = TeamParts(vehicles, evaluations, team_eval, radio, [h.link for h in hooks])
+        return TeamEpisode(self, sim, parts, hooks, recording, progress, wall_start)
+
+    def _team_hook(self, i: int, vehicle: Vehicle, n: int) -> TeamHook:
+        """Vehicle ``i``'s link to the team, installed as its planner-input hook."""
+        launch = self.spec.starts[self.starts[i]]
+        launch_pose = np.array([launch.x, launch.y, math.radians(launch.yaw_deg)])
+        link = TeamLink(i, n, self.cfg.team, self.cfg.grid, self.cfg.slam.rebuild_threshold_m)
+        hook = TeamHook(i, vehicle, link, launch_pose)
+        vehicle.team = hook
+        return hook
 
     def _radio(self, sim: Simulator, n: int) -> RadioChannel:
         """The channel, its walls counted by rays in the sensors' client."""
@@ -130,61 +133,6 @@ class TeamMission(Mission):
         else:
             counter = RayWallCounter(sim.client, faces_per_solid=1)
         return RadioChannel(self.cfg.comms, n, counter, seed=self.cfg.seed)
-
-    def _team_loop(
-        self,
-        sim: Simulator,
-        vehicles: Sequence[Vehicle],
-        evaluations: Sequence[VehicleEvaluation],
-        team_eval: TeamEvaluation,
-        radio: RadioChannel,
-        hooks: Sequence[TeamHook],
-        progress: ProgressHook,
-    ) -> str:
-        schedule, end = self.schedule, self.termination
-        triples = list(zip(vehicles, evaluations, range(len(vehicles)), strict=True))
-        while True:
-            outs = sim.step_all()
-            t, k = outs[0].t, outs[0].step
-            for vehicle, evaluation, i in triples:
-                vehicle.sense(outs[i])
-                evaluation.observe(outs[i], vehicle, schedule)
-            team_eval.observe(outs, vehicles, schedule)
-            if team_eval.map_complete:
-                return "coverage"
-            self._exchange(t, k, outs, radio, hooks)
-            for vehicle, evaluation, i in triples:
-                vehicle.navigate(outs[i], schedule)
-                evaluation.after_navigation(t, vehicle)
-            if reason := team_end_reason(vehicles):
-                return reason
-            for vehicle, _, i in triples:
-                vehicle.control(outs[i], schedule)
-            self._recording.after_step(outs, vehicles, evaluations, team_eval)
-            progress.after_step(outs[0], time.perf_counter)
-            if reason := end.after_step(t):
-                return reason
-
-    def _exchange(
-        self,
-        t: float,
-        k: int,
-        outs: Sequence[StepOutput],
-        radio: RadioChannel,
-        hooks: Sequence[TeamHook],
-    ) -> None:
-        """The radio's deliveries to every vehicle, then what each sends (at the nav rate)."""
-        radio.step(t, [o.truth.position_m for o in outs])
-        for i, hook in enumerate(hooks):
-            got = radio.receive(t, i)
-            if got:
-                hook.link.receive(t, [d.payload for d in got])
-                self._recording.note_deliveries(got, outs)
-        if not self.schedule.due("nav", k):
-            return
-        for i, hook in enumerate(hooks):
-            for dst, payload in hook.publish(t):
-                radio.send(t, i, dst, payload)
 
 
 def team_end_reason(vehicles: Sequence[Vehicle]) -> str | None:
@@ -195,3 +143,93 @@ def team_end_reason(vehicles: Sequence[Vehicle]) -> str | None:
     if any(r is None for r in reasons):
         return None
     return "+".join(sorted(set(reasons)))  # type: ignore[arg-type]
+
+
+class TeamEpisode:
+    """A team mission in flight: :meth:`step` advances every vehicle one physics step through
+    the loop's stages (sense, evaluate, exchange, navigate, control, recording) and returns the
+    reason the run ends, or None; :meth:`finish` builds the outcome."""
+
+    def __init__(
+        self,
+        mission: TeamMission,
+        sim: Simulator,
+        parts: TeamParts,
+        hooks: Sequence[TeamHook],
+        recording: TeamRecordingHook,
+        progress: ProgressHook,
+        wall_start: float,
+    ) -> None:
+        self.mission, self.sim, self.parts, self.hooks = mission, sim, parts, hooks
+        self.recording, self.progress, self.wall_start = recording, progress, wall_start
+        self.last_outs: list[StepOutput] = []
+
+    @property
+    def vehicles(self) -> list[Vehicle]:
+        return self.parts.vehicles
+
+    def step(self) -> str | None:
+        """One physics step of every vehicle; the reason the run ends, or None."""
+        mission, parts = self.mission, self.parts
+        schedule, end = mission.schedule, mission.termination
+        vehicles, evaluations, team_eval = parts.vehicles, parts.evaluations, parts.team
+        outs = self.last_outs = self.sim.step_all()
+        t, k = outs[0].t, outs[0].step
+        for i, (vehicle, evaluation) in enumerate(zip(vehicles, evaluations, strict=True)):
+            vehicle.sense(outs[i])
+            evaluation.observe(outs[i], vehicle, schedule)
+        team_eval.observe(outs, vehicles, schedule)
+        if team_eval.map_complete:
+            return "coverage"
+        self._exchange(t, k, outs)
+        for vehicle, evaluation, out in zip(vehicles, evaluations, outs, strict=True):
+            vehicle.navigate(out, schedule)
+            evaluation.after_navigation(t, vehicle)
+        if reason := team_end_reason(vehicles):
+            return reason
+        for vehicle, out in zip(vehicles, outs, strict=True):
+            vehicle.control(out, schedule)
+        self.recording.after_step(outs, vehicles, evaluations, team_eval)
+        self.progress.after_step(outs[0], time.perf_counter)
+        return end.after_step(t)
+
+    def _exchange(self, t: float, k: int, outs: Sequence[StepOutput]) -> None:
+        """The radio's deliveries to every vehicle, then what each sends (at the nav rate)."""
+        radio, hooks = self.parts.radio, self.hooks
+        radio.step(t, [o.truth.position_m for o in outs])
+        for i, hook in enumerate(hooks):
+            got = radio.receive(t, i)
+            if got:
+                hook.link.receive(t, [d.payload for d in got])
+                self.recording.note_deliveries(got, outs)
+        if not self.mission.schedule.due("nav", k):
+            return
+        for i, hook in enumerate(hooks):
+            for dst, payload in hook.publish(t):
+                radio.send(t, i, dst, payload)
+
+    def finish(self, reason: str) -> MissionOutcome:
+        """The outcome of a team run that ended for ``reason``."""
+        mission, sim, parts = self.mission, self.sim, self.parts
+        wall = time.perf_counter() - self.wall_start
+        results = build_team_results(
+            mission._identity(), mission.starts, parts, reason, sim.t, wall
+        )
+        self.recording.finish(sim.t, parts.team)
+        return MissionOutcome(
+            results,
+            parts.evaluations[0].trajectory,
+            [e for ev in parts.evaluations for e in ev.collisions.events],
+            parts.vehicles[0].estimator,
+            sim.quad.uwb_tag_offset_m,
+            team=parts,
+        )
+
+    def close(self) -> None:
+        self.sim.close()
+
+    def __enter__(self) -> TeamEpisode:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
