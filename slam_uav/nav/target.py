@@ -174,8 +174,7 @@ class TargetPlanner:
                 self.done, self.done_reason = True, "unreachable"
             return
         self._unreachable_since = None
-        cfg = self.cfg
-        order = team_order(cands, here, inp.team, cfg.team_claim_radius_m, cfg.team_utility_m)
+        order = self._order(cands, here, inp)
         if pg.nearest_flyable(here, pg.required_clearance_m) is None:
             return  # too near an obstacle to plan from: the safety layer pushes it clear first
         for k in order[:MAX_SELECT_TRIES]:
@@ -187,6 +186,12 @@ class TargetPlanner:
             self._set_goal(inp.t, here, target, path)
             break
         self.plan_ms.append((time.perf_counter() - t0) * 1e3)
+
+    def _order(self, cands: np.ndarray, here: np.ndarray, inp: NavInput) -> np.ndarray:
+        """Indices of the reachable candidates ``cands`` (C, 2), the one to try first first:
+        the nearest (Algorithm 4), discounted near teammates' claims in a team."""
+        cfg = self.cfg
+        return team_order(cands, here, inp.team, cfg.team_claim_radius_m, cfg.team_utility_m)
 
     def _list_empty(self, inp: NavInput, pg: PlanningGrid, here: np.ndarray) -> None:
         """No destination left: explored, or what the verdict needs first (see the module
