@@ -90,3 +90,33 @@ def test_the_observation_and_the_policy_planners_cannot_reach_the_truth():
             assert not module.startswith(
                 ("slam_uav.sim", "slam_uav.world", "slam_uav.eval", "slam_uav.mission", "pybullet")
             ), f"{name} imports {module}"
+
+
+def test_the_tour_policy_takes_the_first_stop_of_the_shortest_open_tour():
+    """Against enumeration of every order, over random candidate sets (5 candidates, some
+    rows padding); the nearest candidate is not always the tour's first."""
+    import itertools
+
+    from slam_uav.gym.baselines import NearestGoalPolicy, TourGoalPolicy
+
+    rng = np.random.default_rng(0)
+    differs = 0
+    for _ in range(40):
+        goals = np.zeros((8, 3), dtype=np.float32)
+        pts = rng.uniform(-5, 5, (5, 2))
+        pts = pts[np.argsort(np.hypot(*pts.T))]  # the observation lists the nearest first
+        goals[:5, :2], goals[:5, 2] = pts, 1.0
+        pts = goals[:5, :2].astype(float)
+
+        def length(order, pts=pts):
+            route = np.vstack([np.zeros(2), pts[list(order)]])
+            return float(np.hypot(*np.diff(route, axis=0).T).sum())
+
+        best = min(itertools.permutations(range(5)), key=length)
+        pick = TourGoalPolicy()({"goals": goals})
+        rest = [i for i in range(5) if i != pick]
+        assert min(length((pick, *o)) for o in itertools.permutations(rest)) == pytest.approx(
+            length(best), rel=1e-6
+        )
+        differs += pick != NearestGoalPolicy()({"goals": goals})
+    assert differs > 0
