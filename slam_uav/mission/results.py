@@ -2,11 +2,8 @@
 
 from __future__ import annotations
 
-import functools
 import math
-import subprocess
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 from slam_uav import __version__
@@ -19,33 +16,7 @@ from slam_uav.mission.vehicle import Vehicle
 from slam_uav.nav import registry
 from slam_uav.nav.base import Planner
 from slam_uav.nav.safety import SafetyLayer
-
-
-@functools.cache
-def git_commit() -> str | None:
-    """Commit of the source tree this code runs from, if it is a git checkout, with
-    ``+dirty`` when tracked files differ from it. Cached: the first call of a process fixes it
-    (call it before long work so that later commits do not relabel what ran)."""
-
-    def git(*args: str) -> str:
-        out = subprocess.run(
-            ["git", *args],
-            cwd=Path(__file__).parent,
-            capture_output=True,
-            text=True,
-            timeout=5,
-            check=False,
-        )
-        return out.stdout.strip()
-
-    try:
-        commit = git("rev-parse", "--short", "HEAD")
-        dirty = bool(git("status", "--porcelain", "--untracked-files=no"))
-    except (OSError, subprocess.SubprocessError):
-        return None
-    if not commit:
-        return None
-    return commit + ("+dirty" if dirty else "")
+from slam_uav.provenance import git_commit  # re-exported: mission.git_commit
 
 
 @dataclass(frozen=True)
