@@ -150,7 +150,8 @@ def run_mission(
         out_dir = Path("runs") / f"{spec.name}-{label}-s{start}-seed{seed}"
     out_dir = Path(out_dir)
     rrd_path = (out_dir / "run.rrd" if rrd else None) if isinstance(rrd, bool) else Path(rrd)
-    outcome = mission.run_mission(spec, nav, start, cfg, out_dir, rrd_path, progress)
+    report = None if progress is None else _progress_reporter(progress)
+    outcome = mission.run_mission(spec, nav, start, cfg, out_dir, rrd_path, report)
     est = outcome.estimator  # write_outputs writes the estimate and map only with keyframes
     has_map = est is not None and len(est.trajectory()) > 0
     return MissionRun(
@@ -162,3 +163,12 @@ def run_mission(
         map_yaml=out_dir / "map.yaml" if has_map else None,
         rrd=rrd_path,
     )
+
+
+def _progress_reporter(progress: Callable[[float, float], None]) -> Callable[[Any], None]:
+    """The mission's status reports as the API's ``progress(t_sim s, real-time factor)``."""
+
+    def report(status: Any) -> None:  # a slam_uav.mission.recording.MissionStatus
+        progress(status.t_s, status.real_time_factor)
+
+    return report

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -37,7 +37,12 @@ from slam_uav.errors import UserError
 from slam_uav.eval.trajectory import TrajectoryLog
 from slam_uav.mission.evaluation import VehicleEvaluation
 from slam_uav.mission.localisation import EstimateLocalisation, TruthLocalisation
-from slam_uav.mission.recording import ProgressHook, RecordingHook, recording_schedule
+from slam_uav.mission.recording import (
+    ProgressCallback,
+    ProgressHook,
+    RecordingHook,
+    recording_schedule,
+)
 from slam_uav.mission.results import RunIdentity, build_results, git_commit
 from slam_uav.mission.schedule import Schedule
 from slam_uav.mission.termination import Termination
@@ -106,7 +111,7 @@ class Mission:
         start: int,
         cfg: Config,
         recorder: NullRecorder | None = None,
-        progress: Callable[[float, float], None] | None = None,
+        progress: ProgressCallback | None = None,
     ) -> None:
         # ``nav``: "tour" or a planner (a registered name or package.module:Class)
         self.planner_cls = None if nav == "tour" else registry.resolve(nav)
@@ -153,7 +158,9 @@ class Mission:
             )
             recording = RecordingHook(self.recorder, recording_schedule(self.cfg))
             recording.start(self.spec, sim.quad.lidar_offset_m)
-            progress = ProgressHook(self.progress, self.cfg.physics.rate_hz, wall_start)
+            progress = ProgressHook(
+                self.progress, self.cfg.physics.rate_hz, wall_start, [vehicle], evaluation.coverage
+            )
             reason = self._loop(sim, [vehicle], [evaluation], recording, progress)
             recording.log_coverage(evaluation)  # a run ended by the evaluator: its last figure
             wall = time.perf_counter() - wall_start

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +13,7 @@ from slam_uav.io.atomic import atomic_write_text
 from slam_uav.io.map_server import write_map
 from slam_uav.io.tum import write_tum
 from slam_uav.mission.mission import Mission, MissionOutcome
-from slam_uav.mission.recording import yaw_quaternions
+from slam_uav.mission.recording import ProgressCallback, yaw_quaternions
 from slam_uav.mission.team_mission import TeamMission
 from slam_uav.viz.recorder import RerunRecorder
 from slam_uav.viz.team_recorder import TeamRerunRecorder
@@ -78,9 +77,10 @@ def run_mission(
     cfg: Config,
     out_dir: Path,
     rrd_path: Path | None,
-    progress: Callable[[float, float], None] | None = None,
+    progress: ProgressCallback | None = None,
 ) -> MissionOutcome:
-    """Validate inputs, fly one mission, write its outputs into ``out_dir``.
+    """Validate inputs, fly one mission, write its outputs into ``out_dir``; ``progress``
+    receives a :class:`~slam_uav.mission.recording.MissionStatus` once per simulated second.
 
     ``world`` is anything :func:`~slam_uav.world.world_source.resolve_world` accepts, or a
     spec ready to load (:func:`slam_uav.api.load_world`)."""
@@ -105,7 +105,7 @@ def run_team_mission(
     cfg: Config,
     out_dir: Path,
     rrd_path: Path | None = None,
-    progress: Callable[[float, float], None] | None = None,
+    progress: ProgressCallback | None = None,
 ) -> MissionOutcome:
     """Validate inputs, fly one team mission (``starts``: one world start per vehicle), write
     its outputs into ``out_dir`` (and its recording to ``rrd_path``)."""

@@ -5,17 +5,22 @@ is written) at the rates of the ``recording`` config section: the true and estim
 scans and UWB ranges, scalars, the paths, keyframes, loop closures and covariance, the
 planner's visuals, the coverage the evaluator measured and the occupancy grid. The truth goes
 to the recording under ``world/truth`` only (evaluation).
+
+:class:`ProgressHook` reports to a progress callback once per simulated second: a
+:class:`MissionStatus` (sim time, real-time factor, coverage, the vehicles' state).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from slam_uav.config import Config
-from slam_uav.mission.evaluation import VehicleEvaluation
+from slam_uav.mission.evaluation import CoverageEvaluator, VehicleEvaluation
 from slam_uav.mission.schedule import Schedule
 from slam_uav.mission.vehicle import Vehicle
 from slam_uav.sim.simulator import StepOutput
@@ -128,21 +133,80 @@ class RecordingHook:
         self.recorder.log_scalars(out.t, self.frame, values)
 
 
+@dataclass(frozen=True, slots=True)
+class MissionStatus:
+    """What the progress callback sees, once per simulated second."""
+
+    t_s: float  #: sim time, s
+    real_time_factor: float  #: sim seconds per wall-clock second so far
+    #: the evaluator's latest coverage (0..1) of the vehicle's map (a team's: the merged map),
+    #: None before the first measurement (no aligned map yet)
+    coverage: float | None
+    #: the vehicles' phase and planner state, e.g. ``navigating, 3 stops`` or ``done: explored``
+    state: str
+
+
+ProgressCallback = Callable[[MissionStatus], None]
+"""``progress(status)``: a mission's progress report (:class:`MissionStatus`)."""
+
+
 class ProgressHook:
-    """Calls ``progress(sim time s, real-time factor)`` once per simulated second."""
+    """Calls ``progress(MissionStatus)`` once per simulated second.
+
+    ``vehicles`` are read for their phase and planner state, ``coverage`` (the evaluator whose
+    series holds the own or merged map's coverage) for its latest measurement."""
 
     def __init__(
-        self, progress: Callable[[float, float], None] | None, physics_hz: float, wall_start: float
+        self,
+        progress: ProgressCallback | None,
+        physics_hz: float,
+        wall_start: float,
+        vehicles: Sequence[Vehicle] = (),
+        coverage: CoverageEvaluator | None = None,
     ) -> None:
         self._progress = progress
         self._schedule = Schedule(physics_hz, {"progress": 1.0})
         self._wall_start = wall_start
+        self._vehicles = vehicles
+        self._coverage = coverage
 
     def after_step(self, out: StepOutput, clock: Callable[[], float]) -> None:
         if self._progress is None or not self._schedule.due("progress", out.step):
             return
         wall = clock() - self._wall_start
-        self._progress(out.t, out.t / wall if wall > 0 else 0.0)
+        series = self._coverage.series if self._coverage is not None else []
+        self._progress(
+            MissionStatus(
+                t_s=out.t,
+                real_time_factor=out.t / wall if wall > 0 else 0.0,
+                coverage=series[-1][1] if series else None,
+                state=vehicles_state(self._vehicles),
+            )
+        )
+
+
+def vehicles_state(vehicles: Sequence[Vehicle]) -> str:
+    """The vehicles' phase (``takeoff``, ``navigating``, ``done: REASON``; a team's counted,
+    e.g. ``2 navigating, 1 takeoff``) and, once airborne, the planners' stops (destinations
+    reached, summed over the team)."""
+    if not vehicles:
+        return ""
+    phases = [vehicle_phase(v) for v in vehicles]
+    if len(phases) == 1:
+        text = phases[0]
+    else:
+        text = ", ".join(f"{n} {p}" for p, n in Counter(phases).items())
+    if any(v.airborne for v in vehicles):
+        stops = sum(int(v.planner.stops) for v in vehicles)
+        text += f", {stops} stop" + ("" if stops == 1 else "s")
+    return text
+
+
+def vehicle_phase(vehicle: Vehicle) -> str:
+    """``takeoff``, ``navigating`` or ``done: REASON`` (the planner's or take-off's end)."""
+    if vehicle.end_reason is not None:
+        return f"done: {vehicle.end_reason}"
+    return "navigating" if vehicle.airborne else "takeoff"
 
 
 def yaw_quaternions(yaw: np.ndarray) -> np.ndarray:

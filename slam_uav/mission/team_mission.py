@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -32,7 +32,7 @@ from slam_uav.config import Config
 from slam_uav.errors import UserError
 from slam_uav.mission.evaluation import VehicleEvaluation
 from slam_uav.mission.mission import Mission, MissionOutcome
-from slam_uav.mission.recording import ProgressHook, recording_schedule
+from slam_uav.mission.recording import ProgressCallback, ProgressHook, recording_schedule
 from slam_uav.mission.team_evaluation import TeamEvaluation
 from slam_uav.mission.team_hook import TeamHook
 from slam_uav.mission.team_recording import TeamRecordingHook
@@ -72,7 +72,7 @@ class TeamMission(Mission):
         starts: Sequence[int],
         cfg: Config,
         recorder: NullRecorder | None = None,
-        progress: Callable[[float, float], None] | None = None,
+        progress: ProgressCallback | None = None,
     ) -> None:
         starts = [int(s) for s in starts]
         check_starts(spec, starts)
@@ -104,7 +104,9 @@ class TeamMission(Mission):
                 hook = TeamHook(i, vehicle, link, launch_pose)
                 vehicle.team = hook
                 hooks.append(hook)
-            progress = ProgressHook(self.progress, cfg.physics.rate_hz, wall_start)
+            progress = ProgressHook(
+                self.progress, cfg.physics.rate_hz, wall_start, vehicles, team_eval.coverage
+            )
             self._recording = TeamRecordingHook(
                 self.recorder, recording_schedule(cfg), sim.quad.lidar_offset_m
             )
