@@ -2,31 +2,79 @@
 
 User mistakes (unknown world/nav/config key, bad value, unwritable output) print one line
 ``slam-uav: error: ...`` and exit with code 2; a timed-out mission still exits 0.
+
+``--help`` answers fast: what a command needs (the config and its pydantic models, rich tables
+and progress bars, the simulator) is imported inside the command, never at module level.
+Every command's help ends with an example (``epilog``).
 """
 
 from __future__ import annotations
 
-import json
+import math
+import numbers
 import sys
+from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated, Any, TypeVar
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
 
-from slam_uav.config import load_config
 from slam_uav.errors import UserError
+
+if TYPE_CHECKING:
+    from rich.progress import Progress
+
+    from slam_uav.mission.recording import MissionStatus, ProgressCallback
+
+
+def examples(*commands: str) -> str:
+    """A command's help epilog: ``Example: CMD``, or ``Examples:`` and one command a line."""
+    if len(commands) == 1:
+        return f"Example: {commands[0]}"
+    return "Examples:\n" + "\n".join(f"  {c}" for c in commands)
+
 
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
     help="Indoor quadrotor exploration in PyBullet with KISS-ICP + GTSAM SLAM.",
+    epilog=examples(
+        "slam-uav worlds",
+        "slam-uav run --world small --nav target --max-time 60",
+        "slam-uav CMD --help (a command's options, with an example)",
+    ),
 )
 console = Console(stderr=True)
 out_console = Console()
+
+
+def _print_version(value: bool) -> None:
+    """``--version``: ``slam-uav VERSION``, and the git commit of the source tree if known."""
+    if not value:
+        return
+    from slam_uav.provenance import git_commit, package_version
+
+    commit = git_commit()
+    line = f"slam-uav {package_version()}" + (f" (git {commit})" if commit else "")
+    out_console.print(line, markup=False, highlight=False)
+    raise typer.Exit()
+
+
+@app.callback()
+def app_options(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version",
+            callback=_print_version,
+            is_eager=True,
+            help="print the version (and the git commit) and exit",
+        ),
+    ] = False,
+) -> None:
+    """Options of slam-uav itself (before a command)."""
 
 
 worlds_app = typer.Typer(
@@ -35,7 +83,10 @@ worlds_app = typer.Typer(
 app.add_typer(worlds_app, name="worlds")
 
 
-@worlds_app.callback(invoke_without_command=True)
+@worlds_app.callback(
+    invoke_without_command=True,
+    epilog=examples("slam-uav worlds", "slam-uav worlds --describe map2"),
+)
 def worlds_cmd(
     ctx: typer.Context,
     describe: Annotated[
@@ -56,6 +107,8 @@ def worlds_cmd(
     if describe is not None:
         _describe_world(describe, write_spec)
         return
+    from rich.table import Table
+
     from slam_uav.world.truth_map import free_area_m2
     from slam_uav.world.world_spec import list_world_names, load_world_spec
 
@@ -77,6 +130,8 @@ def worlds_cmd(
 
 def _describe_world(world: str, write_spec: Path | None) -> None:
     """Print what ``world`` was built into; write its spec YAML to ``write_spec`` if given."""
+    from rich.table import Table
+
     from slam_uav.world.truth_map import free_area_m2
     from slam_uav.world.world_completion import PASSAGE_CLEARANCE_M, navigable_space
     from slam_uav.world.world_source import resolve_world, world_kind
@@ -110,7 +165,9 @@ def _describe_world(world: str, write_spec: Path | None) -> None:
         out_console.print(f"wrote {write_spec} (world '{written.name}', loads with --world)")
 
 
-@worlds_app.command("generate")
+@worlds_app.command(
+    "generate", epilog=examples("slam-uav worlds generate --out my_plan.yaml --seed 3 --area 150")
+)
 def worlds_generate_cmd(
     out: Annotated[Path, typer.Option(help="spec YAML to write (its stem names the world)")],
     seed: Annotated[int, typer.Option(help="random seed; the same seed gives the same plan")] = 0,
@@ -145,7 +202,13 @@ StartsOption = Annotated[
 ]
 
 
-@app.command("run")
+@app.command(
+    "run",
+    epilog=examples(
+        "slam-uav run --world small --nav target --max-time 60",
+        "slam-uav run --world map2 --vehicles 2 --starts 0,5 --no-rrd",
+    ),
+)
 def run_cmd(
     world: Annotated[
         str, typer.Option(help="world name (`slam-uav worlds`) or spec path")
@@ -176,6 +239,7 @@ def run_cmd(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="no progress display")] = False,
 ) -> None:
     """Fly one headless mission and write results.json, trajectories and run.rrd."""
+    from slam_uav.config import load_config
     from slam_uav.mission import run_mission
 
     overrides = [f"seed={seed}", *(set_ or [])]
@@ -188,19 +252,13 @@ def run_cmd(
         return
     out_dir = out if out is not None else _run_dir(world, nav, start, seed)
     rrd_path = None if no_rrd else (rrd if rrd is not None else out_dir / "run.rrd")
-    progress = _mission_progress(disable=quiet or not console.is_terminal)
-    with progress:
-        total_s = cfg.mission.time_limit_for(Path(world).stem)
-        task = progress.add_task(f"{Path(world).stem} {nav}", total=total_s, rtf="")
-
-        def report(t: float, rtf: float) -> None:
-            progress.update(task, completed=t, rtf=f"{rtf:.1f}x real time")
-
-        outcome = run_mission(world, nav, start, cfg, out_dir, rrd_path, report)
-    table = Table(title=f"mission {out_dir}", show_header=False)
-    for key in RUN_SUMMARY_KEYS:
-        table.add_row(key, json.dumps(outcome.results.get(key)))
-    out_console.print(table)
+    outcome = _with_mission_progress(
+        f"{Path(world).stem} {nav}",
+        cfg.mission.time_limit_for(Path(world).stem),
+        quiet,
+        lambda report: run_mission(world, nav, start, cfg, out_dir, rrd_path, report),
+    )
+    _print_summary(f"mission {out_dir}", outcome.results, RUN_SUMMARY_KEYS)
     out_console.print(f"wrote {out_dir / 'results.json'}" + (f", {rrd_path}" if rrd_path else ""))
 
 
@@ -245,27 +303,16 @@ def _run_team(
     )
     rrd, no_rrd = recording
     rrd_path = None if no_rrd else (rrd if rrd is not None else out_dir / "run.rrd")
-    progress = _mission_progress(disable=quiet or not console.is_terminal)
-    with progress:
-        total_s = cfg.mission.time_limit_for(Path(world).stem)
-        task = progress.add_task(f"{Path(world).stem} {nav} x{len(starts)}", total=total_s, rtf="")
-
-        def report(t: float, rtf: float) -> None:
-            progress.update(task, completed=t, rtf=f"{rtf:.1f}x real time")
-
-        outcome = run_team_mission(world, nav, starts, cfg, out_dir, rrd_path, report)
+    outcome = _with_mission_progress(
+        f"{Path(world).stem} {nav} x{len(starts)}",
+        cfg.mission.time_limit_for(Path(world).stem),
+        quiet,
+        lambda report: run_team_mission(world, nav, starts, cfg, out_dir, rrd_path, report),
+    )
     r = outcome.results
-    table = Table(title=f"team mission {out_dir}", show_header=False)
-    for key in (*RUN_SUMMARY_KEYS, *TEAM_SUMMARY_KEYS):
-        table.add_row(key, json.dumps(r.get(key)))
-    out_console.print(table)
+    _print_summary(f"team mission {out_dir}", r, (*RUN_SUMMARY_KEYS, *TEAM_SUMMARY_KEYS))
     for u in r["uav"]:
-        out_console.print(
-            f"uav{u['index']} start {u['start']}: {u['distance_m']} m, {u['collisions']} "
-            f"collisions, ATE {u['ate_rmse_m']} m, planner ended: {u['end_reason'] or 'no'}",
-            markup=False,
-            highlight=False,
-        )
+        out_console.print(vehicle_line(u), markup=False, highlight=False)
     out_console.print(f"wrote {out_dir / 'results.json'}" + (f", {rrd_path}" if rrd_path else ""))
 
 
@@ -283,13 +330,113 @@ RUN_SUMMARY_KEYS = (
 TEAM_SUMMARY_KEYS = ("vehicles", "starts", "t95_s", "min_separation_m", "overlap_rate", "comms")
 
 
+def format_value(value: Any, nested: bool = False) -> str:
+    """A results.json value as the summary tables show it: strings plain, null ``—``,
+    booleans yes/no, integers whole, other numbers to 4 significant digits (fixed-point from
+    1e-4 to 1e4, whole above), lists ``a, b`` and dicts ``key: value, ...`` (bracketed when
+    ``nested`` in another), empty ones ``none``. Units are the key's (``_m``, ``_s``...)."""
+    if value is None:
+        return "—"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, numbers.Integral):
+        return str(int(value))
+    if isinstance(value, numbers.Real):
+        return _format_float(float(value))
+    if isinstance(value, str):
+        return value
+    if isinstance(value, dict | list | tuple) and not value:
+        return "none"
+    if isinstance(value, dict):
+        text = ", ".join(f"{k}: {format_value(v, True)}" for k, v in value.items())
+        return f"{{{text}}}" if nested else text
+    if isinstance(value, list | tuple):
+        text = ", ".join(format_value(v, True) for v in value)
+        return f"[{text}]" if nested else text
+    return str(value)
+
+
+def _format_float(x: float) -> str:
+    """4 significant digits; whole from 1e4 on; ``nan``, ``inf``, ``-inf`` as such."""
+    if not math.isfinite(x):
+        return str(x)
+    if x == 0:
+        return "0"
+    if abs(x) >= 1e4:
+        return f"{x:.0f}"
+    return f"{x:.4g}"
+
+
+def _quantity(value: Any, unit: str) -> str:
+    """``value unit``, or ``—`` for a missing value."""
+    return "—" if value is None else f"{format_value(value)} {unit}"
+
+
+def vehicle_line(u: dict[str, Any]) -> str:
+    """One vehicle of a team run (a ``uav`` block of results.json) as one line."""
+    return (
+        f"uav{u['index']} start {u['start']}: {_quantity(u['distance_m'], 'm')}, "
+        f"{format_value(u['collisions'])} collisions, ATE {_quantity(u['ate_rmse_m'], 'm')}, "
+        f"planner ended: {u['end_reason'] or 'no'}"
+    )
+
+
+def _print_summary(title: str, results: dict[str, Any], keys: tuple[str, ...]) -> None:
+    """``keys`` of ``results`` as a two-column table (missing keys: ``—``)."""
+    from rich.table import Table
+
+    table = Table(title=title, show_header=False)
+    for key in keys:
+        table.add_row(key, format_value(results.get(key)))
+    out_console.print(table)
+
+
+def status_fields(status: MissionStatus | None) -> dict[str, str]:
+    """The progress bar's text fields for a mission's status (blank before the first)."""
+    if status is None:
+        return {"coverage": "", "state": "", "rtf": ""}
+    coverage = (
+        "no coverage yet"  # no map aligned with the world measured yet
+        if status.coverage is None
+        else f"coverage {100 * status.coverage:.0f}%"
+    )
+    return {
+        "coverage": coverage,
+        "state": status.state,
+        "rtf": f"{status.real_time_factor:.1f}x real time",
+    }
+
+
+T = TypeVar("T")
+
+
+def _with_mission_progress(
+    label: str, total_s: float, quiet: bool, fly: Callable[[ProgressCallback], T]
+) -> T:
+    """``fly(report)`` under a progress bar (none with ``quiet`` or off a terminal) of sim
+    time done of ``total_s`` (s), coverage, the vehicles' state and the real-time factor."""
+    progress = _mission_progress(disable=quiet or not console.is_terminal)
+    with progress:
+        task = progress.add_task(label, total=total_s, **status_fields(None))
+
+        def report(status: MissionStatus) -> None:
+            progress.update(task, completed=status.t_s, **status_fields(status))
+
+        return fly(report)
+
+
 def _mission_progress(disable: bool) -> Progress:
-    """The progress bar of one mission: sim time done of the limit, and the real-time factor."""
+    """The progress bar of one mission: sim time done of the limit, coverage, the vehicles'
+    state, the real-time factor."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
     return Progress(
         TextColumn("[bold]{task.description}"),
         BarColumn(),
         TextColumn("sim {task.completed:.0f}/{task.total:.0f} s"),
-        TextColumn("{task.fields[rtf]}"),
+        TextColumn("{task.fields[coverage]}", markup=False),
+        TextColumn("{task.fields[state]}", markup=False),
+        TextColumn("{task.fields[rtf]}", markup=False),
         TimeElapsedColumn(),
         console=console,
         disable=disable,
@@ -297,9 +444,11 @@ def _mission_progress(disable: bool) -> Progress:
     )
 
 
-@app.command("planners")
+@app.command("planners", epilog=examples("slam-uav planners"))
 def planners_cmd() -> None:
     """List the registered planners: the built-ins and the entry points `slam_uav.planners`."""
+    from rich.table import Table
+
     from slam_uav.nav.registry import ENTRY_POINT_GROUP, describe, registered
 
     table = Table(title="slam_uav planners (--nav NAME, or --nav package.module:ClassName)")
@@ -317,7 +466,15 @@ def planners_cmd() -> None:
     )
 
 
-bench_app = typer.Typer(no_args_is_help=True, help="Sweeps over worlds, seeds and variants.")
+BENCH_NAV_EXAMPLE = (
+    "slam-uav bench nav --worlds small --navs target,wall --starts 0-2 "
+    "--set mission.max_time_s=120 --out runs/bench-small"
+)
+bench_app = typer.Typer(
+    no_args_is_help=True,
+    help="Sweeps over worlds, seeds and variants.",
+    epilog=examples(BENCH_NAV_EXAMPLE),
+)
 app.add_typer(bench_app, name="bench")
 
 
@@ -338,6 +495,8 @@ RetryFailedOption = Annotated[bool, typer.Option("--retry-failed", help="rerun f
 
 def _sweep_progress(label: str) -> Progress:
     """The progress bar of a sweep: runs done of all, and the last run's outcome."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
     return Progress(
         TextColumn(f"[bold]{label}"),
         BarColumn(),
@@ -388,7 +547,10 @@ def _stored_sweep(
     return runs
 
 
-@bench_app.command("slam")
+@bench_app.command(
+    "slam",
+    epilog=examples("slam-uav bench slam --worlds small --seeds 0,1 --out runs/bench-slam-small"),
+)
 def bench_slam_cmd(
     worlds: Annotated[str, typer.Option(help=WORLDS_HELP)] = "map1,map2",
     seeds: Annotated[str, typer.Option(help="comma-separated seeds")] = "0,1,2",
@@ -409,7 +571,7 @@ def bench_slam_cmd(
     out_console.print(f"wrote {out}/results.csv, results.parquet, table.md, position_error.png")
 
 
-@bench_app.command("nav")
+@bench_app.command("nav", epilog=examples(BENCH_NAV_EXAMPLE))
 def bench_nav_cmd(
     worlds: Annotated[str, typer.Option(help=WORLDS_HELP)] = "map1,map2",
     navs: Annotated[
@@ -441,7 +603,7 @@ def bench_nav_cmd(
     out_console.print(f"wrote {out}/results.csv, results.parquet, table.md and per-world figures")
 
 
-@app.command("report")
+@app.command("report", epilog=examples("slam-uav report runs/bench-small"))
 def report_cmd(
     folder: Annotated[Path, typer.Argument(help="a bench output folder (with store/)")],
 ) -> None:
@@ -464,11 +626,16 @@ def report_cmd(
     out_console.print(f"wrote the report files into {folder}")
 
 
-replay_app = typer.Typer(no_args_is_help=True, help="The estimator on recorded datasets.")
+PLAZA_EXAMPLE = "slam-uav replay plaza ../shared/datasets/plaza2/Plaza2 --out runs/plaza2"
+replay_app = typer.Typer(
+    no_args_is_help=True,
+    help="The estimator on recorded datasets.",
+    epilog=examples(PLAZA_EXAMPLE),
+)
 app.add_typer(replay_app, name="replay")
 
 
-@replay_app.command("plaza")
+@replay_app.command("plaza", epilog=examples(PLAZA_EXAMPLE))
 def replay_plaza_cmd(
     prefix: Annotated[
         str, typer.Argument(help="dataset prefix, e.g. ../shared/datasets/plaza2/Plaza2")
@@ -485,7 +652,9 @@ def replay_plaza_cmd(
     ] = None,
 ) -> None:
     """Range-only SLAM on a Plaza dataset (PREFIX_DR.txt, PREFIX_TD.txt, PREFIX_.mat)."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
+    from slam_uav.config import load_config
     from slam_uav.mission import prepare_output_dir
     from slam_uav.mission.replay import run_plaza_replay
 
@@ -508,18 +677,35 @@ def replay_plaza_cmd(
             progress.update(task, completed=done, total=total)
 
         res = run_plaza_replay(prefix, out_dir, progress=report, options=options)
-    table = Table(title=f"replay {prefix}", show_header=False)
-    for key in ("ate_rmse_m", "ate_online_rmse_m", "ate_dead_reckoning_rmse_m"):
-        table.add_row(key, json.dumps(res.get(key)))
-    out_console.print(table)
+    keys = ("ate_rmse_m", "ate_online_rmse_m", "ate_dead_reckoning_rmse_m")
+    _print_summary(f"replay {prefix}", res, keys)
     out_console.print(f"wrote {out_dir / 'results.json'}")
+
+
+def _print_help_directly(command: Any, args: list[str]) -> bool:
+    """``slam-uav [GROUP ...] COMMAND --help``: print that command's help without parsing
+    the groups above it (typer validates their unset options through pydantic, ~0.1 s of
+    imports); False (typer parses) when anything else comes before ``--help``."""
+    if "--help" not in args:
+        return False
+    ctx = command.context_class(command, info_name="slam-uav")
+    for word in args[: args.index("--help")]:
+        sub = ctx.command.get_command(ctx, word) if hasattr(ctx.command, "get_command") else None
+        if sub is None:  # an option or a value: not a plain help request
+            return False
+        ctx = sub.context_class(sub, info_name=word, parent=ctx)
+    typer.echo(ctx.get_help(), color=ctx.color)
+    return True
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the typer app, turning user errors into one line and exit code 2."""
     command = typer.main.get_command(app)
+    args = sys.argv[1:] if argv is None else list(argv)
+    if _print_help_directly(command, args):
+        return 0
     try:
-        command.main(args=argv, prog_name="slam-uav", standalone_mode=False)
+        command.main(args=args, prog_name="slam-uav", standalone_mode=False)
     except UserError as exc:
         console.print(f"slam-uav: error: {exc}", markup=False, highlight=False, soft_wrap=True)
         return 2
