@@ -42,6 +42,7 @@ class MissionRun:
     trajectory_est: Path | None
     map_yaml: Path | None
     rrd: Path | None
+    bag: Path | None = None
 
     def __getitem__(self, key: str) -> Any:
         """``run["coverage"]`` is ``run.results["coverage"]``."""
@@ -124,6 +125,7 @@ def run_mission(
     config: str | Path | None = None,
     out_dir: str | Path | None = None,
     rrd: bool | str | Path = False,
+    bag: str | Path | None = None,
     max_time_s: float | None = None,
     progress: Callable[[float, float], None] | None = None,
 ) -> MissionRun:
@@ -134,7 +136,8 @@ def run_mission(
     applied after ``config`` (a TOML/YAML file) and ``seed``; ``max_time_s`` sets
     ``mission.max_time_s``. ``out_dir`` defaults to the CLI's
     ``runs/WORLD-NAV-sSTART-seedSEED``. ``rrd``: False (no recording), True (``out_dir/run.rrd``)
-    or a path. ``progress(t_sim, real_time_factor)`` is called once per sim second.
+    or a path. ``bag``: also write a ROS 2 bag (MCAP) there (``*.mcap``; ``slam-uav run
+    --bag``). ``progress(t_sim, real_time_factor)`` is called once per sim second.
     :class:`UserError` for anything a user can get wrong, before any file is written."""
     from slam_uav import mission
 
@@ -150,7 +153,8 @@ def run_mission(
         out_dir = Path("runs") / f"{spec.name}-{label}-s{start}-seed{seed}"
     out_dir = Path(out_dir)
     rrd_path = (out_dir / "run.rrd" if rrd else None) if isinstance(rrd, bool) else Path(rrd)
-    outcome = mission.run_mission(spec, nav, start, cfg, out_dir, rrd_path, progress)
+    bag_path = None if bag is None else Path(bag)
+    outcome = mission.run_mission(spec, nav, start, cfg, out_dir, rrd_path, progress, bag_path)
     est = outcome.estimator  # write_outputs writes the estimate and map only with keyframes
     has_map = est is not None and len(est.trajectory()) > 0
     return MissionRun(
@@ -161,4 +165,5 @@ def run_mission(
         trajectory_est=out_dir / "trajectory_est.tum" if has_map else None,
         map_yaml=out_dir / "map.yaml" if has_map else None,
         rrd=rrd_path,
+        bag=bag_path,
     )

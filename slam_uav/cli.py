@@ -143,6 +143,9 @@ VehiclesOption = Annotated[
 StartsOption = Annotated[
     str | None, typer.Option(help="comma-separated start indices, one per vehicle")
 ]
+BagOption = Annotated[
+    Path | None, typer.Option(help="also write a ROS 2 bag of the run (MCAP, FILE.mcap)")
+]
 
 
 @app.command("run")
@@ -166,6 +169,7 @@ def run_cmd(
     ] = None,
     rrd: Annotated[Path | None, typer.Option(help="rerun recording file [OUT/run.rrd]")] = None,
     no_rrd: Annotated[bool, typer.Option("--no-rrd", help="do not record")] = False,
+    bag: BagOption = None,
     max_time: Annotated[
         float | None, typer.Option(help="sim-time limit, s (mission.max_time_s)")
     ] = None,
@@ -184,6 +188,8 @@ def run_cmd(
     cfg = load_config(config, overrides)
     team = _team_starts(world, start, vehicles, starts)
     if team is not None:
+        if bag is not None:
+            raise UserError("--bag records one vehicle: not with --vehicles or --starts")
         _run_team(world, nav, team, cfg, out, (rrd, no_rrd), quiet)
         return
     out_dir = out if out is not None else _run_dir(world, nav, start, seed)
@@ -196,12 +202,13 @@ def run_cmd(
         def report(t: float, rtf: float) -> None:
             progress.update(task, completed=t, rtf=f"{rtf:.1f}x real time")
 
-        outcome = run_mission(world, nav, start, cfg, out_dir, rrd_path, report)
+        outcome = run_mission(world, nav, start, cfg, out_dir, rrd_path, report, bag)
     table = Table(title=f"mission {out_dir}", show_header=False)
     for key in RUN_SUMMARY_KEYS:
         table.add_row(key, json.dumps(outcome.results.get(key)))
     out_console.print(table)
-    out_console.print(f"wrote {out_dir / 'results.json'}" + (f", {rrd_path}" if rrd_path else ""))
+    wrote = [p for p in (rrd_path, bag) if p is not None]
+    out_console.print(f"wrote {out_dir / 'results.json'}" + "".join(f", {p}" for p in wrote))
 
 
 def _team_starts(world: str, start: int, vehicles: int, starts: str | None) -> list[int] | None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 from collections.abc import Callable
 from pathlib import Path
@@ -79,23 +80,39 @@ def run_mission(
     out_dir: Path,
     rrd_path: Path | None,
     progress: Callable[[float, float], None] | None = None,
+    bag_path: Path | None = None,
 ) -> MissionOutcome:
     """Validate inputs, fly one mission, write its outputs into ``out_dir``.
 
     ``world`` is anything :func:`~slam_uav.world.world_source.resolve_world` accepts, or a
-    spec ready to load (:func:`slam_uav.api.load_world`)."""
+    spec ready to load (:func:`slam_uav.api.load_world`). ``bag_path`` (``*.mcap``): also
+    record a ROS 2 bag (:mod:`slam_uav.mission.bag_hook`; renamed into place at the end, an
+    existing file replaced)."""
     spec = world if isinstance(world, WorldSpec) else resolve_world(world)
     mission = Mission(spec, nav, start, cfg, progress=progress)  # validates before any write
+    bag = _bag_hook(bag_path)
     prepare_output_dir(out_dir)
     if rrd_path is not None:
         prepare_output_dir(rrd_path.parent)
         mission.recorder = RerunRecorder(
             rrd_path, recording_id=f"{spec.name}-{nav}-{start}-{cfg.seed}"
         )
-    with mission.recorder:
+    if bag is not None:
+        prepare_output_dir(bag.path.parent)
+        mission.hooks.append(bag)
+    with mission.recorder, bag if bag is not None else contextlib.nullcontext():
         outcome = mission.run()
     write_outputs(outcome, out_dir)
     return outcome
+
+
+def _bag_hook(bag_path: Path | None):
+    """The ROS 2 bag hook of ``bag_path`` (None: no bag); checks the name before any work."""
+    if bag_path is None:
+        return None
+    from slam_uav.mission.bag_hook import BagHook  # rosbags loads only for a bag
+
+    return BagHook(bag_path)
 
 
 def run_team_mission(

@@ -341,6 +341,13 @@ class Estimator:
         kf_pose = self._graph.pose(last)
         return se2.compose(kf_pose, se2.between(kfs[last].odom_pose, last_odom))
 
+    def odometry_pose(self) -> np.ndarray | None:
+        """The newest scan's body pose (x m, y m, yaw rad) in the odometry frame (KISS-ICP,
+        continuous and drifting), None before the first scan. ``current_pose()`` composed with
+        its inverse is the map frame's correction (the ROS ``map -> odom``)."""
+        last_odom = self._front.last_odom
+        return None if last_odom is None else last_odom.copy()
+
     def flight_estimate(self) -> FlightEstimate:
         """What the flight controller needs now (map frame)."""
         return self._front.flight_estimate(self.current_pose())
