@@ -522,6 +522,31 @@ def replay_plaza_cmd(
     out_console.print(f"wrote {out_dir / 'results.json'}")
 
 
+@replay_app.command("bag")
+def replay_bag_cmd(
+    bag: Annotated[Path, typer.Argument(help="a ROS 2 bag: FILE.mcap (or a rosbag2 folder)")],
+    out: Annotated[Path | None, typer.Option(help="output folder [runs/replay-NAME]")] = None,
+    config: Annotated[
+        Path | None, typer.Option(help="TOML or YAML config file (its slam and grid sections)")
+    ] = None,
+    set_: Annotated[
+        list[str] | None, typer.Option("--set", help="override a config value: key=value")
+    ] = None,
+) -> None:
+    """The estimator on a ROS 2 bag with /scan and /imu (and /altitude, /uwb, /uwb/anchors)."""
+    from slam_uav.mission.bag_replay import run_bag_replay
+
+    cfg = load_config(config, set_ or [])
+    out_dir = out if out is not None else Path("runs") / f"replay-{bag.stem}"
+    res = run_bag_replay(bag, out_dir, cfg)
+    table = Table(title=f"replay {bag}", show_header=False)
+    for key in ("scans_used", "keyframes", "loop_closures", "map_frame", "ate_rmse_m"):
+        table.add_row(key, json.dumps(res.get(key)))
+    table.add_row("real_time_factor", json.dumps(res.get("real_time_factor")))
+    out_console.print(table)
+    out_console.print(f"wrote {out_dir / 'results.json'}")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the typer app, turning user errors into one line and exit code 2."""
     command = typer.main.get_command(app)
