@@ -30,14 +30,14 @@ Frames (REP-103, REP-105):
 Topics (type, rate at the default config, frame):
 
 ==================  ==============================  ============  ==============================
-``/clock``          rosgraph_msgs/Clock             100 Hz (*)    (sim time)
+``/clock``          rosgraph_msgs/Clock             120 Hz (*)    (sim time)
 ``/scan``           sensor_msgs/LaserScan           40 Hz         ``laser``
 ``/imu``            sensor_msgs/Imu                 120 Hz        ``base_link``
 ``/altitude``       sensor_msgs/Range (sonar)       20 Hz         ``sonar``
 ``/uwb``            sensor_msgs/Range, one a range  10 Hz epochs  ``uwb_anchor_<id>``
 ``/uwb/anchors``    visualization_msgs/MarkerArray  once, latched ``map``
 ``/odom``           nav_msgs/Odometry               40 Hz         ``odom`` -> ``base_link``
-``/tf``             tf2_msgs/TFMessage              40 Hz         ``map->odom->base_link``,
+``/tf``             tf2_msgs/TFMessage              2 x 40 Hz     ``map->odom->base_link``;
                                                                   ``map->base_link_truth``
 ``/tf_odom``        tf2_msgs/TFMessage              40 Hz         ``odom->base_link`` only
 ``/tf_static``      tf2_msgs/TFMessage              once, latched ``base_link->laser|sonar|
@@ -47,8 +47,8 @@ Topics (type, rate at the default config, frame):
                                                                   alignment)
 ==================  ==============================  ============  ==============================
 
-(*) rates are the config's, rounded to whole physics steps (100 Hz on a 240 Hz clock is every
-2nd step: 120 Hz).
+(*) the writer's caller picks the rates (:mod:`slam_uav.mission.bag_hook`: the sensors' config
+rates, on whole physics steps).
 
 Conventions per message:
 

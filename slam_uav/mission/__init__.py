@@ -1,9 +1,10 @@
 """The wiring of runs: a mission built from parts (vehicles, a schedule, the evaluation, a
-termination rule, hooks and a results builder; :mod:`slam_uav.mission.mission`) and the replay
-driver of recorded datasets (:mod:`slam_uav.mission.replay`).
+termination rule, hooks and a results builder; :mod:`slam_uav.mission.mission`; the ROS 2 bag
+hook, :mod:`slam_uav.mission.bag_hook`) and the replay drivers of recorded datasets
+(:mod:`slam_uav.mission.replay`, :mod:`slam_uav.mission.bag_replay`).
 
 :class:`Mission` flies one run; :func:`run_mission` also validates the inputs and writes the
-outputs. The names below load lazily, so ``slam_uav.mission.replay`` needs no physics engine.
+outputs. The names below load lazily, so the replays need no physics engine.
 """
 
 from __future__ import annotations

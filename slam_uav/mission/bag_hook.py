@@ -43,7 +43,7 @@ from slam_uav.slam import se2
 from slam_uav.slam.estimator import Estimator
 from slam_uav.world.world_spec import WorldSpec
 
-CLOCK_RATE_HZ = 100.0  # 120 Hz on the default 240 Hz physics clock (whole steps)
+CLOCK_RATE_HZ = 120.0  # every 2nd step of the default 240 Hz physics clock
 TRUTH_RATE_HZ = 40.0
 MAP_RATE_HZ = 1.0
 
@@ -61,10 +61,11 @@ class BagHook:
         self.schedule: Schedule | None = None
         self._last_t = 0.0
         self._estimator: Estimator | None = None
-        #: wall time spent writing, s (what the bag costs a run)
+        #: wall time spent on the bag (opening, writing, closing), s: what it costs a run
         self.write_s = 0.0
 
     def start(self, spec: WorldSpec, sim: Simulator) -> None:
+        t0 = time.perf_counter()
         cfg, quad = sim.cfg, sim.quad
         sensors = BagSensors(
             laser_offset_m=quad.lidar_offset_m,
@@ -80,6 +81,7 @@ class BagHook:
         rates = {"clock": CLOCK_RATE_HZ, "truth": TRUTH_RATE_HZ, "map": MAP_RATE_HZ}
         self.schedule = Schedule(cfg.physics.rate_hz, rates)
         self.writer = Ros2BagWriter(self.path, sensors, compress=self.compress)
+        self.write_s += time.perf_counter() - t0
 
     def after_step(self, out: StepOutput, vehicle: Vehicle, evaluation: VehicleEvaluation):
         w, due = self.writer, self.schedule.due
