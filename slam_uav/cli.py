@@ -200,6 +200,9 @@ VehiclesOption = Annotated[
 StartsOption = Annotated[
     str | None, typer.Option(help="comma-separated start indices, one per vehicle")
 ]
+BagOption = Annotated[
+    Path | None, typer.Option(help="also write a ROS 2 bag of the run (MCAP, FILE.mcap)")
+]
 
 
 @app.command(
@@ -229,6 +232,7 @@ def run_cmd(
     ] = None,
     rrd: Annotated[Path | None, typer.Option(help="rerun recording file [OUT/run.rrd]")] = None,
     no_rrd: Annotated[bool, typer.Option("--no-rrd", help="do not record")] = False,
+    bag: BagOption = None,
     max_time: Annotated[
         float | None, typer.Option(help="sim-time limit, s (mission.max_time_s)")
     ] = None,
@@ -248,6 +252,8 @@ def run_cmd(
     cfg = load_config(config, overrides)
     team = _team_starts(world, start, vehicles, starts)
     if team is not None:
+        if bag is not None:
+            raise UserError("--bag records one vehicle: not with --vehicles or --starts")
         _run_team(world, nav, team, cfg, out, (rrd, no_rrd), quiet)
         return
     out_dir = out if out is not None else _run_dir(world, nav, start, seed)
@@ -256,10 +262,11 @@ def run_cmd(
         f"{Path(world).stem} {nav}",
         cfg.mission.time_limit_for(Path(world).stem),
         quiet,
-        lambda report: run_mission(world, nav, start, cfg, out_dir, rrd_path, report),
+        lambda report: run_mission(world, nav, start, cfg, out_dir, rrd_path, report, bag),
     )
     _print_summary(f"mission {out_dir}", outcome.results, RUN_SUMMARY_KEYS)
-    out_console.print(f"wrote {out_dir / 'results.json'}" + (f", {rrd_path}" if rrd_path else ""))
+    wrote = [p for p in (rrd_path, bag) if p is not None]
+    out_console.print(f"wrote {out_dir / 'results.json'}" + "".join(f", {p}" for p in wrote))
 
 
 def _team_starts(world: str, start: int, vehicles: int, starts: str | None) -> list[int] | None:
@@ -679,6 +686,31 @@ def replay_plaza_cmd(
         res = run_plaza_replay(prefix, out_dir, progress=report, options=options)
     keys = ("ate_rmse_m", "ate_online_rmse_m", "ate_dead_reckoning_rmse_m")
     _print_summary(f"replay {prefix}", res, keys)
+    out_console.print(f"wrote {out_dir / 'results.json'}")
+
+
+@replay_app.command(
+    "bag", epilog=examples("slam-uav replay bag runs/small.mcap --out runs/replay-small")
+)
+def replay_bag_cmd(
+    bag: Annotated[Path, typer.Argument(help="a ROS 2 bag: FILE.mcap (or a rosbag2 folder)")],
+    out: Annotated[Path | None, typer.Option(help="output folder [runs/replay-NAME]")] = None,
+    config: Annotated[
+        Path | None, typer.Option(help="TOML or YAML config file (its slam and grid sections)")
+    ] = None,
+    set_: Annotated[
+        list[str] | None, typer.Option("--set", help="override a config value: key=value")
+    ] = None,
+) -> None:
+    """The estimator on a ROS 2 bag with /scan and /imu (and /altitude, /uwb, /uwb/anchors)."""
+    from slam_uav.config import load_config
+    from slam_uav.mission.bag_replay import run_bag_replay
+
+    cfg = load_config(config, set_ or [])
+    out_dir = out if out is not None else Path("runs") / f"replay-{bag.stem}"
+    res = run_bag_replay(bag, out_dir, cfg)
+    keys = ("scans_used", "keyframes", "loop_closures", "map_frame", "ate_rmse_m")
+    _print_summary(f"replay {bag}", res, (*keys, "real_time_factor"))
     out_console.print(f"wrote {out_dir / 'results.json'}")
 
 
