@@ -44,6 +44,8 @@ from slam_uav.io.ros2_bag import (
     TAG,
     TOPIC_TYPES,
     TRUTH,
+)
+from slam_uav.io.ros2_bag_reader import (
     FrameTrack,
     Ros2BagReader,
 )

@@ -16,11 +16,13 @@ from slam_uav.io.ros2_bag import (
     BagSensors,
     EstimateSample,
     GridSample,
-    Ros2BagReader,
     Ros2BagWriter,
     check_bag_path,
-    scan_from_msg,
     to_ns,
+)
+from slam_uav.io.ros2_bag_reader import (
+    Ros2BagReader,
+    scan_from_msg,
 )
 from slam_uav.types import Altitude, ImuSample, LidarScan, UwbEpoch, UwbRange
 

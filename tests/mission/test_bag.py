@@ -11,7 +11,9 @@ import pytest
 from scipy import ndimage
 
 from slam_uav.config import load_config
-from slam_uav.io.ros2_bag import Ros2BagReader
+from slam_uav.io.ros2_bag_reader import (
+    Ros2BagReader,
+)
 from slam_uav.mission import outputs
 from slam_uav.mission.bag_replay import run_bag_replay
 from slam_uav.mission.mission import Mission
