@@ -656,6 +656,41 @@ class NavConfig(Section):
             raise UserError(validation_message(exc, f"nav.{name}")) from None
 
 
+class HealthConfig(Section):
+    """The estimator's health monitor (:mod:`slam_uav.slam.health`) and the failsafes it
+    triggers (:mod:`slam_uav.mission.vehicle`). Times in sim seconds."""
+
+    enabled: bool = Field(True, description="monitor and failsafes (false: neither)")
+    imu_lost_s: float = Field(0.2, gt=0.0, le=60.0, description="no IMU for this: lost")
+    lidar_stale_s: float = Field(0.25, gt=0.0, le=60.0, description="no scan: degraded")
+    lidar_lost_s: float = Field(1.0, gt=0.0, le=60.0, description="no scan for this: lost")
+    uwb_stale_s: float = Field(
+        1.0, gt=0.0, le=600.0, description="aligned, no UWB epoch with ranges: degraded"
+    )
+    sonar_stale_s: float = Field(0.5, gt=0.0, le=60.0, description="no sonar: degraded")
+    min_return_fraction: float = Field(
+        0.5, ge=0.0, le=1.0, description="fewer beams returning than this: degraded"
+    )
+    nis_window: int = Field(20, ge=3, le=1000, description="accepted ranges in the NIS mean")
+    max_nis: float = Field(
+        150.0,
+        gt=0.0,
+        le=1e6,
+        description="median NIS above this (range sigmas squared): degraded; healthy map2 "
+        "runs reach 104 (NLOS-biased accepted ranges), a 1.2 m bias gives 150",
+    )
+    degraded_position_std_m: float = Field(0.5, gt=0.0, le=100.0)
+    lost_position_std_m: float = Field(2.0, gt=0.0, le=100.0)
+    recover_s: float = Field(1.0, ge=0.0, le=60.0, description="better state held this long")
+    degraded_speed_scale: float = Field(
+        0.5, gt=0.0, le=1.0, description="degraded: planner commands scaled by this"
+    )
+    land_after_lost_s: float = Field(
+        10.0, gt=0.0, le=600.0, description="lost this long while holding: land"
+    )
+    landed_altitude_m: float = Field(0.15, gt=0.0, le=1.0, description="landing ends here")
+
+
 class Config(Section):
     seed: int = Field(0, ge=0, le=2**32 - 1)
     physics: PhysicsConfig = Field(default_factory=PhysicsConfig)
@@ -673,6 +708,7 @@ class Config(Section):
     slam: SlamConfig = Field(default_factory=SlamConfig)
     nav: NavConfig = Field(default_factory=NavConfig)
     replay: ReplayConfig = Field(default_factory=ReplayConfig)
+    health: HealthConfig = Field(default_factory=HealthConfig)
 
 
 def _read_file(path: Path) -> dict[str, Any]:

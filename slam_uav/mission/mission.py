@@ -35,6 +35,7 @@ from slam_uav.config import Config
 from slam_uav.errors import UserError
 from slam_uav.eval.trajectory import TrajectoryLog
 from slam_uav.mission.evaluation import VehicleEvaluation
+from slam_uav.mission.failsafe import Failsafe
 from slam_uav.mission.localisation import EstimateLocalisation, TruthLocalisation
 from slam_uav.mission.recording import (
     ProgressCallback,
@@ -209,7 +210,7 @@ class Mission:
         else:
             assert estimator is not None  # planners need slam.enabled (checked in __init__)
             localisation = EstimateLocalisation(estimator, quad.lidar_offset_m)
-        return Vehicle(
+        vehicle = Vehicle(
             sim,
             localisation,
             planner,
@@ -222,6 +223,9 @@ class Mission:
             imu_dt_s=1.0 / cfg.imu.rate_hz,
             index=index,
         )
+        if cfg.health.enabled and estimator is not None and not self.scripted:
+            vehicle.failsafe = Failsafe(cfg.health)
+        return vehicle
 
     def _make_planner(self) -> Planner:
         m = self.cfg.mission

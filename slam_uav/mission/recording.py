@@ -25,6 +25,7 @@ from slam_uav.mission.schedule import Schedule
 from slam_uav.mission.vehicle import Vehicle
 from slam_uav.sim.simulator import StepOutput
 from slam_uav.slam.estimator import Estimator
+from slam_uav.slam.health import STATES
 from slam_uav.viz.recorder import NullRecorder
 from slam_uav.world.world_spec import WorldSpec
 
@@ -123,6 +124,8 @@ class RecordingHook:
         }
         for i, w in enumerate(vehicle.sim.quad.rotor_speeds_rads):
             values[f"rotor_speed_{i}_rads"] = float(w)
+        if vehicle.failsafe is not None:
+            values["health_state"] = float(STATES.index(vehicle.failsafe.monitor.state))
         ranges = vehicle.estimator.range_stats() if vehicle.estimator is not None else None
         if ranges is not None and ranges.innovations_m:
             recent = np.asarray(ranges.innovations_m[-50:])

@@ -72,6 +72,7 @@ def build_results(
         "stop_events": evaluation.stop_events,
         "nav_stats": None if vehicle.safety is None else nav_stats(planner, vehicle.safety, label),
         "map_frame": None if est is None else est.map_frame,
+        "health": health_results(vehicle),
         **flight_results(vehicle),
         "collision_events": collision_events(evaluation),
         "version": __version__,
@@ -157,3 +158,9 @@ def nav_stats(planner: Planner, safety: SafetyLayer, label: str = "planner") -> 
         raise UserError(f"{label}: stats() names the safety layer's {', '.join(taken)}")
     stats.update(own)
     return stats
+
+
+def health_results(vehicle: Vehicle) -> dict[str, Any] | None:
+    """The ``health`` block: seconds in ok / degraded / lost, the transitions with their
+    reasons, the final state, holds and whether the vehicle landed (None: no monitor)."""
+    return None if vehicle.failsafe is None else vehicle.failsafe.summary()

@@ -29,6 +29,7 @@ from slam_uav.mission.results import (
     collision_events,
     flight_results,
     git_commit,
+    health_results,
     nav_stats,
 )
 from slam_uav.mission.team_evaluation import TeamEvaluation
@@ -162,6 +163,7 @@ def _vehicle_block(
         "own_map_coverage": own_coverage,
         "map_frame": est.map_frame,
         **flight_results(vehicle),
+        "health": health_results(vehicle),
         "nav_stats": None
         if vehicle.safety is None
         else nav_stats(vehicle.planner, vehicle.safety, label),

@@ -16,6 +16,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from slam_uav.mission.failsafe import Failsafe
 from slam_uav.mission.localisation import Localisation
 from slam_uav.mission.schedule import Schedule
 from slam_uav.nav.base import NavInput, Planner, transform_xy
@@ -65,10 +66,13 @@ class Vehicle:
         self.last_scan = None
         self._frame_version = 0
         self.rotors = RotorLog()
+        #: the health monitor and failsafes (None: off, or no estimator to judge)
+        self.failsafe: Failsafe | None = None
 
     @property
     def airborne(self) -> bool:
-        return self.phase == "navigate"
+        """Flying (not taking off, not landing on a failsafe: a floor contact then is none)."""
+        return self.phase == "navigate" and not (self.failsafe and self.failsafe.landing)
 
     def sense(self, out: StepOutput) -> None:
         """This step's sensor messages into the altitude filter and the estimator."""
@@ -107,12 +111,27 @@ class Vehicle:
         inp = self.localisation.nav_input(out, self.altitude, self.last_scan)
         if self.team is not None:
             inp = self.team(inp)
-        cmd = self.planner.step(inp)
+        fs = self.failsafe
+        if fs is not None and self._check_health(out.t, fs):
+            cmd = fs.hold(self.cruise_altitude_m)  # lost: never fly on the estimate
+        else:
+            cmd = self.planner.step(inp)
+            cmd = cmd if fs is None else fs.scale(cmd)
         if self.safety is not None:
             cmd = self.safety.filter(cmd, inp.pose, inp.scan, inp.grid, inp.team)
         self.setpoint = cmd
         if self.planner.done:
             self.end_reason = self.planner.done_reason or "done"
+
+    def _check_health(self, t: float, fs: Failsafe) -> bool:
+        """Update the health monitor; True while the vehicle must hold (or is landing), and
+        the run's end once landed."""
+        assert self.estimator is not None
+        fs.monitor.update(self.estimator.health_inputs(t, fs.cfg.nis_window))
+        holding = fs.lost(t)
+        if fs.landing and self.altitude.altitude_m < fs.cfg.landed_altitude_m:
+            self.end_reason = "failsafe_land"
+        return holding
 
     def _check_takeoff(self, t: float) -> None:
         alt = self.altitude

@@ -50,6 +50,7 @@ from slam_uav.slam.alignment import (
 )
 from slam_uav.slam.factor_graph import PoseGraph
 from slam_uav.slam.front_end import FrontEnd, PoseTrack, ScanStep
+from slam_uav.slam.health import HealthInputs, nis_of
 from slam_uav.slam.initializer import InitialAlignment
 from slam_uav.slam.loop_closer import LoopCloser
 from slam_uav.slam.loop_closure import ScanStore
@@ -130,6 +131,9 @@ class Estimator:
         self._latest_t = 0.0
         self._last_scan: LidarScan | None = None
         self._uwb_waiting: list[_WaitingEpoch] = []
+        self._last_imu_t: float | None = None
+        self._last_altitude_t: float | None = None
+        self._last_range_t: float | None = None
         self.map_frame_version = 0
         #: pose (x, y, yaw) of the previous map frame in the current one (identity at first)
         self.map_from_previous_frame = np.zeros(3)
@@ -137,13 +141,18 @@ class Estimator:
     # ------------------------------------------------------------------ message handlers
 
     def on_imu(self, imu: ImuSample) -> None:
+        self._last_imu_t = imu.t
         self._front.on_imu(imu)
 
     def on_altitude(self, msg: Altitude) -> None:
+        self._last_altitude_t = msg.t
         self._front.on_altitude(msg)
 
     def on_uwb(self, epoch: UwbEpoch) -> None:
-        if not self.use_uwb or not epoch.ranges or not math.isfinite(self.height_m):
+        if not self.use_uwb or not epoch.ranges:
+            return
+        self._last_range_t = epoch.t
+        if not math.isfinite(self.height_m):
             return
         waiting = _WaitingEpoch(epoch, self._front.tag_height_m())
         track = self._front.track
@@ -378,6 +387,32 @@ class Estimator:
         """The UWB ranges' innovations and rejection counts so far."""
         r = self._ranges
         return RangeStats(tuple(r.innovations_m), r.rejected_nlos, r.rejected_gate)
+
+    def health_inputs(self, t: float, nis_window: int) -> HealthInputs:
+        """What the health monitor judges at sim time ``t`` (s): sensor ages (UWB: the last
+        epoch with ranges), the latest scan's returning beams, the NIS of the last
+        ``nis_window`` accepted ranges, the position standard deviation
+        (:mod:`slam_uav.slam.health`)."""
+        innovations = self._ranges.innovations_m
+        scan = self._last_scan
+        returns = float(np.isfinite(scan.ranges_m).mean()) if scan is not None else 0.0
+        recent = innovations[-nis_window:]
+        nis = nis_of(np.array(recent), self.cfg.slam.graph.range_sigma_m) if recent else None
+        cov = self.estimate().covariance[:2, :2]
+        std = (
+            math.sqrt(float(np.linalg.eigvalsh(cov).max())) if np.isfinite(cov).all() else math.nan
+        )
+        return HealthInputs(
+            t=t,
+            last_imu_t=self._last_imu_t,
+            last_scan_t=None if scan is None else scan.t,
+            last_altitude_t=self._last_altitude_t,
+            last_range_t=self._last_range_t,
+            return_fraction=returns,
+            uwb_nis=nis if len(recent) >= min(3, nis_window) else None,
+            position_std_m=std,
+            aligned=self.initialised,
+        )
 
     @property
     def has_odometry(self) -> bool:

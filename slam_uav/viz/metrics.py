@@ -41,6 +41,13 @@ METRIC_GROUPS: tuple[MetricGroup, ...] = (
     MetricGroup("uwb_innovation", "UWB innovation (m)", ("uwb_innovation_",)),
     MetricGroup("rotor_speed", "Rotor speeds (rad/s)", ("rotor_speed_",)),
     MetricGroup(
+        "health",
+        "Estimator health (0 ok, 1 degraded, 2 lost)",
+        ("health_",),
+        y_range=(0.0, 2.0),
+        legend=False,
+    ),
+    MetricGroup(
         "uwb_rejected_rate",
         "UWB ranges rejected (1/s)",
         ("uwb_ranges_rejected_",),
