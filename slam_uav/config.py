@@ -6,12 +6,13 @@ range is a user error with a one-line message (see :func:`load_config`).
 
 from __future__ import annotations
 
+import math
 import tomllib
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, ClassVar, Literal, get_args, get_origin
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from slam_uav.errors import UserError
 
@@ -656,6 +657,192 @@ class NavConfig(Section):
             raise UserError(validation_message(exc, f"nav.{name}")) from None
 
 
+FAULT_WINDOW_FIELDS = ("kind", "t_s", "duration_s", "t_end_s")
+"""The fields every fault has; the others are its kind's arguments."""
+
+
+class FaultEvent(Section):
+    """A timed fault (sim/faults.py): in effect from ``t_s`` (sim time, s) to ``t_end_s`` or
+    for ``duration_s`` (at most one of the two; neither: until the run ends), i.e. on the
+    physics steps that start, and for the sensor messages delivered, at ``t_s <= t < end``.
+    ``POSITIONAL`` names the fields ``--fault KIND@T:A,B`` fills in order (:func:`parse_fault`).
+    """
+
+    POSITIONAL: ClassVar[tuple[str, ...]] = ("duration_s",)
+    kind: str
+    t_s: float = Field(0.0, ge=0.0, le=36000.0, description="start, sim time s")
+    duration_s: float | None = Field(None, gt=0.0, le=36000.0, description="length, s")
+    t_end_s: float | None = Field(None, gt=0.0, le=72000.0, description="end, sim time s")
+
+    @model_validator(mode="after")
+    def _one_end(self) -> FaultEvent:
+        if self.duration_s is not None and self.t_end_s is not None:
+            raise ValueError("give duration_s or t_end_s, not both")
+        if self.t_end_s is not None and self.t_end_s <= self.t_s:
+            raise ValueError(f"t_end_s ({self.t_end_s}) must be after t_s ({self.t_s})")
+        return self
+
+    @property
+    def end_s(self) -> float:
+        """When the fault stops, sim s (``inf``: it lasts to the end of the run)."""
+        if self.t_end_s is not None:
+            return float(self.t_end_s)
+        if self.duration_s is None:
+            return math.inf
+        return round(self.t_s + self.duration_s, 9)  # 0.8 + 0.4 ends at 1.2, not 1.2 + 2e-16
+
+    def args(self) -> dict[str, Any]:
+        """The kind's own arguments (everything but the kind and the window)."""
+        return self.model_dump(exclude=set(FAULT_WINDOW_FIELDS))
+
+
+class OnboardFault(FaultEvent):
+    """A fault of one vehicle's own hardware: ``vehicle`` (None: every vehicle of the run)."""
+
+    vehicle: int | None = Field(None, ge=0, le=63, description="vehicle index; None: all")
+
+
+class AnchorOutageFault(FaultEvent):
+    """Anchors that give no ranges in the window: ``anchor_ids``, or a ``fraction`` of the
+    world's anchors chosen from the fault's own random stream (``round(fraction * n)``
+    anchors; neither given: half of them)."""
+
+    POSITIONAL: ClassVar[tuple[str, ...]] = ("fraction", "duration_s")
+    kind: Literal["anchor_outage"] = "anchor_outage"
+    fraction: float | None = Field(None, gt=0.0, le=1.0, description="share of the anchors")
+    anchor_ids: list[int] | None = Field(None, min_length=1, description="anchors that fail")
+
+    @model_validator(mode="after")
+    def _which(self) -> AnchorOutageFault:
+        if self.fraction is not None and self.anchor_ids is not None:
+            raise ValueError("give fraction or anchor_ids, not both")
+        return self
+
+
+class UwbMultipathBurstFault(OnboardFault):
+    """Ranges read long: every range gets ``bias_m`` more, and with ``outlier_probability``
+    an NLOS-like outlier ``U(outlier_bias_min_m, outlier_bias_max_m)`` on top (``los``
+    false)."""
+
+    POSITIONAL: ClassVar[tuple[str, ...]] = ("duration_s", "bias_m", "outlier_probability")
+    kind: Literal["uwb_multipath_burst"] = "uwb_multipath_burst"
+    bias_m: float = Field(0.3, ge=0.0, le=20.0, description="added to every range, m")
+    outlier_probability: float = Field(0.3, ge=0.0, le=1.0, description="chance per range")
+    outlier_bias_min_m: float = Field(0.5, ge=0.0, le=50.0, description="outlier excess, m")
+    outlier_bias_max_m: float = Field(3.0, ge=0.0, le=50.0, description="outlier excess, m")
+
+    @model_validator(mode="after")
+    def _bounds(self) -> UwbMultipathBurstFault:
+        if self.outlier_bias_min_m > self.outlier_bias_max_m:
+            raise ValueError("outlier_bias_min_m exceeds outlier_bias_max_m")
+        return self
+
+
+class LidarBlackoutFault(OnboardFault):
+    """The scanner delivers no scans (the driver sends no messages)."""
+
+    kind: Literal["lidar_blackout"] = "lidar_blackout"
+
+
+class LidarDegradedFault(OnboardFault):
+    """Each beam is dropped (no return, ``inf``) with ``drop_fraction``, and with
+    ``spurious_fraction`` gets a spurious short return ``U(range_min, spurious_max_m)`` in
+    front of what it sees (glass, dust: the first echo wins)."""
+
+    POSITIONAL: ClassVar[tuple[str, ...]] = ("duration_s", "drop_fraction", "spurious_fraction")
+    kind: Literal["lidar_degraded"] = "lidar_degraded"
+    drop_fraction: float = Field(0.3, ge=0.0, le=1.0, description="chance a beam is dropped")
+    spurious_fraction: float = Field(0.02, ge=0.0, le=1.0, description="chance of a glint")
+    spurious_max_m: float = Field(1.5, gt=0.0, le=200.0, description="glints are nearer, m")
+
+
+class ImuBiasStepFault(OnboardFault):
+    """Constant biases added to the IMU's readings (body frame FLU): ``gyro_bias_rps`` to the
+    angular rate, ``accel_bias_mps2`` to the specific force (defaults: a MEMS turn-on bias,
+    about 1 deg/s and 0.1-0.2 m/s^2)."""
+
+    POSITIONAL: ClassVar[tuple[str, ...]] = ("gyro_bias_rps", "accel_bias_mps2", "duration_s")
+    kind: Literal["imu_bias_step"] = "imu_bias_step"
+    gyro_bias_rps: list[float] = Field(
+        default_factory=lambda: [0.01, 0.01, 0.02], min_length=3, max_length=3
+    )
+    accel_bias_mps2: list[float] = Field(
+        default_factory=lambda: [0.1, 0.1, 0.2], min_length=3, max_length=3
+    )
+
+
+class SonarDropoutFault(OnboardFault):
+    """The altimeter fails: ``mode`` ``no_echo`` reads ``inf`` (nothing heard), ``silent``
+    sends no readings."""
+
+    kind: Literal["sonar_dropout"] = "sonar_dropout"
+    mode: Literal["no_echo", "silent"] = "no_echo"
+
+
+class MotorDegradationFault(OnboardFault):
+    """Rotor ``rotor`` (0 front-left, 1 front-right, 2 rear-right, 3 rear-left) loses a
+    ``fraction`` of its thrust constant: ``thrust = (1 - fraction) kf w^2`` (its reaction
+    torque ``km w^2`` is unchanged)."""
+
+    POSITIONAL: ClassVar[tuple[str, ...]] = ("fraction", "rotor", "duration_s")
+    kind: Literal["motor_degradation"] = "motor_degradation"
+    fraction: float = Field(0.2, ge=0.0, le=1.0, description="thrust lost, share of kf")
+    rotor: int = Field(0, ge=0, le=3, description="rotor index")
+
+
+class WindFault(OnboardFault):
+    """Moving air, world frame: steady ``velocity_mps`` (x, y, z), or ``speed_mps`` toward
+    ``direction_deg`` (counter-clockwise from +x, horizontal), plus horizontal gusts: a
+    first-order Gauss-Markov process per axis with stationary std ``gust_std_mps`` and time
+    constant ``gust_tau_s``. It acts through the airframe's drag: ``F = -R diag(c) R^T
+    (v - v_wind)``."""
+
+    POSITIONAL: ClassVar[tuple[str, ...]] = (
+        "speed_mps", "direction_deg", "gust_std_mps", "gust_tau_s", "duration_s",
+    )  # fmt: skip
+    kind: Literal["wind"] = "wind"
+    speed_mps: float = Field(1.0, ge=0.0, le=50.0, description="steady horizontal speed")
+    direction_deg: float = Field(0.0, ge=-360.0, le=360.0, description="toward, from +x, CCW")
+    velocity_mps: list[float] | None = Field(
+        None, min_length=3, max_length=3, description="steady wind vector (replaces speed)"
+    )
+    gust_std_mps: float = Field(0.0, ge=0.0, le=20.0, description="gust std per axis, m/s")
+    gust_tau_s: float = Field(2.0, gt=0.0, le=600.0, description="gust time constant, s")
+
+    def steady_mps(self) -> list[float]:
+        """The steady wind vector, world frame, m/s."""
+        if self.velocity_mps is not None:
+            return [float(v) for v in self.velocity_mps]
+        a = math.radians(self.direction_deg)
+        return [self.speed_mps * math.cos(a), self.speed_mps * math.sin(a), 0.0]
+
+
+class CommsLossFault(FaultEvent):
+    """Teams: the radio delivers nothing (messages that would leave the air or arrive in
+    the window are dropped)."""
+
+    kind: Literal["comms_loss"] = "comms_loss"
+
+
+Fault = Annotated[
+    AnchorOutageFault
+    | UwbMultipathBurstFault
+    | LidarBlackoutFault
+    | LidarDegradedFault
+    | ImuBiasStepFault
+    | SonarDropoutFault
+    | MotorDegradationFault
+    | WindFault
+    | CommsLossFault,
+    Field(discriminator="kind"),
+]
+FAULT_KINDS: dict[str, type[FaultEvent]] = {
+    cls.model_fields["kind"].annotation.__args__[0]: cls  # type: ignore[union-attr]
+    for cls in get_args(get_args(Fault)[0])
+}
+"""Fault kind -> its model."""
+
+
 class Config(Section):
     seed: int = Field(0, ge=0, le=2**32 - 1)
     physics: PhysicsConfig = Field(default_factory=PhysicsConfig)
@@ -673,6 +860,9 @@ class Config(Section):
     slam: SlamConfig = Field(default_factory=SlamConfig)
     nav: NavConfig = Field(default_factory=NavConfig)
     replay: ReplayConfig = Field(default_factory=ReplayConfig)
+    faults: list[Fault] = Field(
+        default_factory=list, description="timed faults (sim/faults.py); none: a clean run"
+    )
 
 
 def _read_file(path: Path) -> dict[str, Any]:
@@ -738,8 +928,13 @@ def parse_override(text: str) -> tuple[str, Any]:
     return key.strip(), value
 
 
-def load_config(path: Path | None = None, overrides: list[str] | tuple[str, ...] = ()) -> Config:
-    """Build a :class:`Config` from an optional file and ``key=value`` overrides.
+def load_config(
+    path: Path | None = None,
+    overrides: list[str] | tuple[str, ...] = (),
+    faults: list[str] | tuple[str, ...] = (),
+) -> Config:
+    """Build a :class:`Config` from an optional file, ``key=value`` overrides and ``--fault``
+    strings (:func:`parse_fault`, appended to the file's ``faults``).
 
     Raises :class:`UserError` with one line naming the bad key or value.
     """
@@ -750,10 +945,53 @@ def load_config(path: Path | None = None, overrides: list[str] | tuple[str, ...]
     for text in overrides:
         key, value = parse_override(text)
         _set_dotted(data, key, value)
+    events = [parse_fault(text) for text in faults]
     try:
-        return Config.model_validate(data)
+        cfg = Config.model_validate(data)
     except ValidationError as exc:
         raise UserError(validation_message(exc)) from None
+    if events:
+        cfg.faults = [*cfg.faults, *events]
+    return cfg
+
+
+def parse_fault(text: str) -> FaultEvent:
+    """``KIND@T[:ARGS]`` as a fault event: start ``T`` (sim s); ``ARGS`` comma-separated, each
+    a value for the kind's next positional field (``FaultEvent.POSITIONAL``) or
+    ``field=value``; a list field takes ``a/b/c``. E.g. ``lidar_blackout@40:3`` (3 s from
+    40 s), ``anchor_outage@60:0.5`` (half the anchors), ``wind@0:1.0,gust_std_mps=0.3``.
+    Bad syntax or values: one-line :class:`UserError`."""
+    head, _, args = text.partition(":")
+    kind, at, start = (part.strip() for part in head.partition("@"))
+    cls = FAULT_KINDS.get(kind)
+    if cls is None or not at:
+        why = f"unknown fault kind '{kind}'" if cls is None else "no start time"
+        raise UserError(
+            f"--fault '{text}': {why}; expected KIND@T[:ARGS] with KIND one of "
+            f"{', '.join(FAULT_KINDS)}, e.g. lidar_blackout@40:3"
+        )
+    data: dict[str, Any] = {"kind": kind, "t_s": start}
+    positional = list(cls.POSITIONAL)
+    for item in filter(None, (a.strip() for a in args.split(","))):
+        name, eq, value = (part.strip() for part in item.partition("="))
+        if not eq and not positional:
+            raise UserError(f"--fault '{text}': too many values for {kind}")
+        key, raw = (name, value) if eq else (positional.pop(0), name)
+        if key in FAULT_WINDOW_FIELDS[:2] or key not in cls.model_fields or key in data:
+            taken = key in data and key in cls.model_fields
+            raise UserError(f"--fault '{text}': {'repeated' if taken else 'unknown'} field '{key}'")
+        data[key] = raw.split("/") if _is_list_field(cls, key) else raw
+    try:
+        return cls.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        where = ".".join(str(p) for p in err["loc"])
+        raise UserError(f"--fault '{text}': {where + ': ' if where else ''}{err['msg']}") from None
+
+
+def _is_list_field(cls: type[BaseModel], key: str) -> bool:
+    ann = cls.model_fields[key].annotation
+    return any(get_origin(a) is list for a in (ann, *get_args(ann)))
 
 
 def validation_message(exc: ValidationError, prefix: str = "") -> str:
