@@ -3,10 +3,14 @@
 Per physics step (240 Hz by default) :meth:`Quadrotor.apply_forces` advances the first-order
 motor model toward the commanded rotor speeds, then applies
 
-* each rotor's thrust ``kf * w_i^2`` along body +z at that rotor's hub (world frame force at
-  the hub's world position),
+* each rotor's thrust ``(1 - f_i) kf w_i^2`` along body +z at that rotor's hub (world frame
+  force at the hub's world position; ``f_i`` a motor fault's thrust loss, 0 when healthy),
 * the sum of rotor reaction torques ``-spin_i * km * w_i^2`` about body +z,
-* linear drag ``-R diag(c) R^T v`` at the centre of mass and rotational drag ``-c_w * omega``.
+* linear drag ``-R diag(c) R^T (v - v_wind)`` at the centre of mass (``v_wind``: the air's
+  velocity, world frame, zero without a wind fault) and rotational drag ``-c_w * omega``.
+
+Faults set ``f`` and ``v_wind`` through :meth:`Quadrotor.set_disturbance`
+(:mod:`slam_uav.sim.faults`); healthy values give bit for bit the forces of the plain model.
 
 pybullet clears external forces after every ``stepSimulation``, so this is called every step.
 Mass and inertia come from the URDF (via pybullet), rotor positions and spin directions from
@@ -17,6 +21,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -74,8 +79,9 @@ class Quadrotor:
         start_yaw_rad: float,
         index: int = 0,
     ) -> None:
-        self._client = client_id
-        self._cfg = cfg
+        if cfg.rotor_speed_max_rads <= cfg.rotor_speed_min_rads:
+            raise UserError("quadrotor.rotor_speed_max_rads must exceed rotor_speed_min_rads")
+        self._client, self._cfg = client_id, cfg
         self._dt = 1.0 / physics_hz
         self.index = index
         self.collision_group = vehicle_group(index)
@@ -115,10 +121,9 @@ class Quadrotor:
             rotor_speed_min_rads=cfg.rotor_speed_min_rads,
             rotor_speed_max_rads=cfg.rotor_speed_max_rads,
         )
-        if cfg.rotor_speed_max_rads <= cfg.rotor_speed_min_rads:
-            raise UserError("quadrotor.rotor_speed_max_rads must exceed rotor_speed_min_rads")
         self._alpha = 1.0 - math.exp(-self._dt / cfg.motor_time_constant_s)
         self._drag_f = [float(c) for c in cfg.linear_drag_n_per_mps]
+        self.set_disturbance([0.0] * 4, [0.0] * 3)  # healthy rotors, still air
         # armed on the ground: motors spin at idle until the first command
         self.rotor_speeds_rads = np.full(4, cfg.rotor_speed_min_rads)
         self._rotor_cmd = self.rotor_speeds_rads.copy()
@@ -152,6 +157,24 @@ class Quadrotor:
             omega_rads, self._cfg.rotor_speed_min_rads, self._cfg.rotor_speed_max_rads
         )
 
+    def set_disturbance(self, thrust_loss: Sequence[float], wind_mps: Sequence[float]) -> None:
+        """Faults from now on: rotor ``i`` gives ``(1 - thrust_loss[i]) kf w_i^2`` (a share,
+        0..1, in the order of ``ROTOR_LINKS``) and the air moves at ``wind_mps`` (world frame,
+        m/s); zeros restore the healthy airframe exactly."""
+        kf = float(self._cfg.thrust_coeff_n_per_rad2s2)
+        self._kf_f = [kf * (1.0 - float(f)) for f in thrust_loss]
+        wx, wy, wz = (float(w) for w in wind_mps)
+        self._wind_f = (wx, wy, wz)
+
+    @property
+    def wind_mps(self) -> np.ndarray:
+        """The air's velocity the drag acts against, world frame, m/s."""
+        return np.array(self._wind_f)
+
+    def rotor_thrusts_n(self) -> np.ndarray:
+        """(4,) rotor thrusts at the current rotor speeds, ``(1 - f_i) kf w_i^2``, N."""
+        return np.array(self._kf_f) * self.rotor_speeds_rads**2
+
     def read_state(self, t: float) -> GroundTruth:
         """True base state (centre of mass) from pybullet."""
         pos, quat = p.getBasePositionAndOrientation(self.body_id, physicsClientId=self._client)
@@ -172,11 +195,10 @@ class Quadrotor:
         w = self.rotor_speeds_rads
         w += self._alpha * (self._rotor_cmd - w)
         w2 = (w * w).tolist()
-        kf = self._cfg.thrust_coeff_n_per_rad2s2
         (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation.tolist()
         px, py, pz = state.position_m.tolist()
         cid, body, world = self._client, self.body_id, p.WORLD_FRAME
-        for (hx, hy, hz), wi2 in zip(self._rotor_xyz_f, w2, strict=True):
+        for (hx, hy, hz), wi2, kf in zip(self._rotor_xyz_f, w2, self._kf_f, strict=True):
             thrust = kf * wi2
             hub = (
                 px + r00 * hx + r01 * hy + r02 * hz,
@@ -185,7 +207,9 @@ class Quadrotor:
             )
             force = (r02 * thrust, r12 * thrust, r22 * thrust)
             p.applyExternalForce(body, -1, force, hub, world, physicsClientId=cid)
+        wx, wy, wz = self._wind_f
         vx, vy, vz = state.velocity_mps.tolist()
+        vx, vy, vz = vx - wx, vy - wy, vz - wz  # the air-relative velocity (x - 0.0 == x)
         cx, cy, cz = self._drag_f
         # body-frame velocity, scaled by the drag coefficients, rotated back to the world
         bx = -cx * (r00 * vx + r10 * vy + r20 * vz)
