@@ -15,6 +15,10 @@ team's, :mod:`slam_uav.team`): every message is a ``bytes`` payload and is count
   dropped.
 * **Loss**: in range, a message is lost with ``loss_probability`` (the channel's own seeded
   generator, one draw per receiver), else delivered ``latency_s`` after it left the air.
+* **Outage** (a ``comms_loss`` fault, :mod:`slam_uav.sim.faults`): a message that would
+  leave the air or arrive while ``outage(end, arrival)`` says the link is down is dropped
+  (``dropped_comms_loss``; counted only once it happened, so a clean run's counters are
+  today's). Decided before the loss draw, which it does not take.
 
 A broadcast (``dst=None``) is one transmission that each teammate receives or not on its own.
 Delivery is in order of arrival time, ties in order of sending. Frames: world, m; times: sim
@@ -36,6 +40,8 @@ from slam_uav.sim.collision_groups import SENSOR_RAY_MASK
 
 WallCounter = Callable[[np.ndarray, np.ndarray], int]
 """``walls_between(a_xyz, b_xyz)``: how many walls the straight segment crosses."""
+Outage = Callable[[float, float], bool]
+"""``outage(t0, t1)``: whether the link is down at some time in ``[t0, t1]`` (sim s)."""
 MAX_WALL_HITS = 32
 """Hits asked of one ray test at most (a link through more walls is long out of range)."""
 
@@ -92,9 +98,14 @@ class LinkStats:
     dropped_out_of_range: int = 0
     dropped_lost: int = 0
     dropped_queue_full: int = 0
+    dropped_comms_loss: int = 0
 
     def as_dict(self) -> dict[str, int]:
-        return dict(self.__dict__)
+        """The counters; ``dropped_comms_loss`` only once a comms fault dropped something."""
+        out = dict(self.__dict__)
+        if not out["dropped_comms_loss"]:
+            del out["dropped_comms_loss"]
+        return out
 
 
 @dataclass(order=True)
@@ -111,9 +122,15 @@ class RadioChannel:
     """The shared medium of ``n_vehicles`` radios; see the module docstring."""
 
     def __init__(
-        self, cfg: CommsConfig, n_vehicles: int, walls_between: WallCounter, seed: int
+        self,
+        cfg: CommsConfig,
+        n_vehicles: int,
+        walls_between: WallCounter,
+        seed: int,
+        outage: Outage | None = None,
     ) -> None:
         self.cfg = cfg
+        self.outage = outage
         self.n = n_vehicles
         self.walls_between = walls_between
         self.rng = np.random.default_rng(seed)
@@ -179,10 +196,13 @@ class RadioChannel:
         if not self.in_range(positions_xyz[msg.src], positions_xyz[dst]):
             self._drop("dropped_out_of_range")
             return
+        arrival = msg.end_t + self.cfg.latency_s
+        if self.outage is not None and self.outage(msg.end_t, arrival):
+            self._drop("dropped_comms_loss")
+            return
         if self.rng.random() < self.cfg.loss_probability:
             self._drop("dropped_lost")
             return
-        arrival = msg.end_t + self.cfg.latency_s
         delivery = Delivery(msg.src, dst, msg.sent_t, arrival, msg.payload)
         heapq.heappush(self._arrivals, (arrival, msg.seq, dst, delivery))
         self.stats.messages_delivered += 1
