@@ -22,6 +22,10 @@ physics client directly, in the mesh ray scene through :class:`~slam_uav.sim.ray
 AirframeCopies` moved to the true poses of the step before any ray is cast. A contact with
 another airframe is named ``uav<j>``. :meth:`Simulator.step_all` returns one
 :class:`StepOutput` per vehicle; :meth:`Simulator.step` vehicle 0's.
+
+The ``faults`` config section becomes :attr:`Simulator.faults`, a
+:class:`~slam_uav.sim.faults.FaultSchedule` (None without faults: the clean run's code path)
+that sets the airframes' disturbances before each step and filters the delivered messages.
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ import pybullet as p
 from slam_uav.config import Config
 from slam_uav.errors import UserError
 from slam_uav.sim.collision_groups import MAX_VEHICLES
+from slam_uav.sim.faults import FaultSchedule
 from slam_uav.sim.quadrotor import Quadrotor
 from slam_uav.sim.rate import RateTimer
 from slam_uav.sim.ray_scene import AirframeCopies, AirframePose, RayScene
@@ -111,6 +116,10 @@ class Simulator:
                 self.airframe_copies = AirframeCopies(ray_cid, urdf, len(quads))
         rng = np.random.default_rng(seed)  # each rig spawns its four streams, in order
         self.rigs = [VehicleRig(q, ray_cid, self.spec, cfg, rng) for q in quads]
+        self.faults: FaultSchedule | None = None
+        if cfg.faults:  # their own stream: a clean run draws exactly what it drew before
+            anchors = [a.id for a in self.spec.anchors]
+            self.faults = FaultSchedule(cfg.faults, len(quads), anchors, seed, self.dt)
         hz = cfg.physics.rate_hz
         rates = {"lidar": cfg.lidar.rate_hz, "uwb": cfg.uwb.rate_hz}
         rates |= {"sonar": cfg.sonar.rate_hz, "imu": cfg.imu.rate_hz}
@@ -193,6 +202,9 @@ class Simulator:
         cid = self.client
         rigs = self.rigs
         before = [rig.state for rig in rigs]
+        faults = self.faults
+        if faults is not None:
+            faults.before_step(self.t, [rig.quad for rig in rigs])
         for rig in rigs:
             rig.quad.apply_forces(rig.state, rig.rotation)
         p.stepSimulation(physicsClientId=cid)
@@ -207,6 +219,8 @@ class Simulator:
         outs = []
         for rig, prior in zip(rigs, before, strict=True):
             msgs = rig.sense(k, t, due, prior, self.dt, latency, worker, poses)
+            if faults is not None:
+                faults.filter_messages(rig.index, t, msgs)
             outs.append(
                 StepOutput(
                     step=k,
