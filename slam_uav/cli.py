@@ -200,6 +200,14 @@ VehiclesOption = Annotated[
 StartsOption = Annotated[
     str | None, typer.Option(help="comma-separated start indices, one per vehicle")
 ]
+FaultOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--fault",
+        help="inject a fault KIND@T[:ARGS] (repeatable), e.g. lidar_blackout@40:3 (3 s from "
+        "t = 40 s), anchor_outage@60:0.5 (half the anchors), wind@0:1.0 (1 m/s)",
+    ),
+]
 BagOption = Annotated[
     Path | None, typer.Option(help="also write a ROS 2 bag of the run (MCAP, FILE.mcap)")
 ]
@@ -240,6 +248,7 @@ def run_cmd(
     set_: Annotated[
         list[str] | None, typer.Option("--set", help="override a config value: key=value")
     ] = None,
+    fault: FaultOption = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="no progress display")] = False,
 ) -> None:
     """Fly one headless mission and write results.json, trajectories and run.rrd."""
@@ -249,7 +258,7 @@ def run_cmd(
     overrides = [f"seed={seed}", *(set_ or [])]
     if max_time is not None:
         overrides.append(f"mission.max_time_s={max_time}")
-    cfg = load_config(config, overrides)
+    cfg = load_config(config, overrides, fault or [])
     team = _team_starts(world, start, vehicles, starts)
     if team is not None:
         if bag is not None:

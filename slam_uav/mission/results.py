@@ -17,6 +17,7 @@ from slam_uav.nav import registry
 from slam_uav.nav.base import Planner
 from slam_uav.nav.safety import SafetyLayer
 from slam_uav.provenance import git_commit  # re-exported: mission.git_commit
+from slam_uav.sim.simulator import Simulator
 
 
 @dataclass(frozen=True)
@@ -74,6 +75,7 @@ def build_results(
         "map_frame": None if est is None else est.map_frame,
         **flight_results(vehicle),
         "collision_events": collision_events(evaluation),
+        **fault_results(vehicle.sim),
         "version": __version__,
         "commit": git_commit(),
     }
@@ -130,6 +132,12 @@ def exploration_results(
 def collision_events(evaluation: VehicleEvaluation) -> list[dict[str, Any]]:
     """The vehicle's collisions as results.json lists them: time and what it touched."""
     return [{"t": round(te, 4), "link": name} for te, name in evaluation.collisions.events]
+
+
+def fault_results(sim: Simulator) -> dict[str, Any]:
+    """``faults``: the configured faults (kind, ``t`` and ``t_end`` in sim s, the kind's
+    arguments, ``fired``, ``applied``; :mod:`slam_uav.sim.faults`); no key in a clean run."""
+    return {} if sim.faults is None else {"faults": sim.faults.records()}
 
 
 def flight_results(vehicle: Vehicle) -> dict[str, Any]:

@@ -134,7 +134,8 @@ class TeamMission(Mission):
             counter = RayWallCounter(sim.ray_scene.client, faces_per_solid=2)
         else:
             counter = RayWallCounter(sim.client, faces_per_solid=1)
-        return RadioChannel(self.cfg.comms, n, counter, seed=self.cfg.seed)
+        outage = None if sim.faults is None else sim.faults.comms_down  # comms_loss faults
+        return RadioChannel(self.cfg.comms, n, counter, seed=self.cfg.seed, outage=outage)
 
 
 def team_end_reason(vehicles: Sequence[Vehicle]) -> str | None:

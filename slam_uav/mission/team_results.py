@@ -8,7 +8,7 @@ the team's coverage series (``t90_s``, ``t95_s``, ...; replans are per vehicle),
 ``ate_rmse_m`` the largest per-vehicle ATE. Team only: ``vehicles``, ``starts``,
 ``min_separation_m``, ``overlap_rate``, ``map_precision`` / ``map_recall`` of the merged map,
 and ``comms`` (what the radio carried: bytes and messages sent, delivered, dropped and why,
-and the scans resent for catch-up).
+and the scans resent for catch-up); ``faults`` as for one vehicle, when faults were configured.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ from slam_uav.mission.evaluation import VehicleEvaluation
 from slam_uav.mission.results import (
     RunIdentity,
     collision_events,
+    fault_results,
     flight_results,
     git_commit,
     nav_stats,
@@ -104,6 +105,7 @@ def build_team_results(
         "time_limit_s": run.time_limit_s,
         "coverage_series": team.series,
         "uav": uav,
+        **fault_results(parts.vehicles[0].sim),
         "version": __version__,
         "commit": git_commit(),
     }
