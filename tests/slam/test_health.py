@@ -3,7 +3,6 @@ small-world mission whose scans stop for 3 s."""
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -91,34 +90,35 @@ def test_failsafe_holds_when_lost_slows_when_degraded_and_lands_after_the_limit(
 
 
 @pytest.mark.slow
-def test_a_lidar_blackout_makes_the_vehicle_hold_then_it_flies_on():
-    """Scans stop for 3 s in flight: the monitor goes lost (lidar_stale), the vehicle holds
-    within 0.5 m of where it was, then recovers and the mission goes on."""
-    cfg = load_config(None, ["seed=0", "mission.max_time_s=40"])
-    mission = Mission(load_world_spec("small"), "target", 0, cfg)
+def test_a_lidar_and_uwb_blackout_makes_the_vehicle_hold_then_it_flies_on():
+    """Scans and every anchor stop for 3 s in flight (faults lidar_blackout, anchor_outage):
+    the monitor goes lost (lidar_and_uwb_stale), the vehicle holds within 0.5 m of where it
+    was, then recovers and the mission goes on."""
     start, end = 12.0, 15.0
+    cfg = load_config(
+        None,
+        ["seed=0", "mission.max_time_s=40"],
+        faults=[f"lidar_blackout@{start}:3", f"anchor_outage@{start}:1.0,3"],
+    )
+    mission = Mission(load_world_spec("small"), "target", 0, cfg)
     with mission.open_episode() as ep:
-        step = ep.sim.step
         positions = []
-
-        def blacked_out():
-            out = step()
-            if start <= out.t < end + 0.3:
-                positions.append((out.t, out.truth.position_m[:2].copy()))
-            if start <= out.t < end and out.scan is not None:
-                return dataclasses.replace(out, scan=None, lidar_origin_m=None)
-            return out
-
-        ep.sim.step = blacked_out
         reason = None
         while reason is None:
             reason = ep.step()
+            out = ep.last_out
+            if start <= out.t < end + 0.3:
+                positions.append((out.t, out.truth.position_m[:2].copy()))
         results = ep.finish(reason).results
     health = results["health"]
     lost = [m for m in health["transitions"] if m["to"] == "lost"]
-    assert lost and {"lidar_stale", "lidar_and_uwb_stale"} & set(lost[0]["reasons"])
+    assert lost and "lidar_and_uwb_stale" in lost[0]["reasons"]
     assert start < lost[0]["t"] < start + 1.5
     assert health["final"] == "ok" and health["holds"] == 1 and not health["landed"]
     held = np.array([p for t, p in positions if t >= lost[0]["t"]])
     assert np.hypot(*(held - held[0]).T).max() < 0.5
     assert results["collisions"] == 0 and results["reason"] != "failsafe_land"
+    assert [f["kind"] for f in results["faults"] if f["fired"]] == [
+        "lidar_blackout",
+        "anchor_outage",
+    ]
