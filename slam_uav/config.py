@@ -663,8 +663,14 @@ class HealthConfig(Section):
 
     enabled: bool = Field(True, description="monitor and failsafes (false: neither)")
     imu_lost_s: float = Field(0.2, gt=0.0, le=60.0, description="no IMU for this: lost")
-    lidar_stale_s: float = Field(0.25, gt=0.0, le=60.0, description="no scan: degraded")
-    lidar_lost_s: float = Field(1.0, gt=0.0, le=60.0, description="no scan for this: lost")
+    lidar_stale_s: float = Field(0.15, gt=0.0, le=60.0, description="no scan: degraded")
+    lidar_lost_s: float = Field(
+        0.3,
+        gt=0.0,
+        le=60.0,
+        description="no scan for this: lost (hold at once: map1, a 3 s blackout at 30 s: held "
+        "from 31.0 s with 1.0, from 30.25 s with 0.25; a healthy scan is at most 0.05 s old)",
+    )
     uwb_stale_s: float = Field(
         1.0, gt=0.0, le=600.0, description="aligned, no UWB epoch with ranges: degraded"
     )
