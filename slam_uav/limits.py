@@ -51,7 +51,7 @@ def coordinate_problem(values: Iterable[float]) -> str | None:
     """Why ``values`` (m) are not world coordinates (:data:`MAX_COORDINATE_M`), or None."""
     for v in values:
         if not math.isfinite(v):
-            return f"coordinate {v} is not finite"
+            return f"non-finite coordinate {v}"
         if abs(v) > MAX_COORDINATE_M:
             return f"coordinate {v:g} m is farther than {MAX_COORDINATE_M:g} m from the origin"
     return None
