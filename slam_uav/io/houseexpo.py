@@ -7,8 +7,10 @@ plan's x, y (REP-103), metres. The world made of a plan is :mod:`slam_uav.world.
 
 The contour *closes* when its vertices, joined in order and back from the last to the first,
 bound a simple polygon: all coordinates finite, at least 3 distinct vertices once consecutive
-repeats (and an explicit repeat of the first vertex at the end) are dropped, an area of at
-least :data:`MIN_AREA_M2`, and no two edges that do not share a vertex crossing each other.
+repeats (vertices within :data:`DUPLICATE_M` of the one before, and an explicit repeat of the
+first vertex at the end) are dropped, an area of at least :data:`MIN_AREA_M2`, and no two edges
+that do not share a vertex crossing each other. A plan beyond the limits of
+:mod:`slam_uav.limits` (coordinates, vertex count) is refused before the pairwise edge check.
 Anything else raises :class:`UserError` with one line.
 """
 
@@ -22,9 +24,13 @@ import numpy as np
 
 from slam_uav.errors import UserError
 from slam_uav.io.text_file import read_user_text
+from slam_uav.limits import MAX_CONTOUR_VERTICES, check_coordinates
 
 MIN_AREA_M2 = 1.0
-_DUPLICATE_M = 1e-9
+DUPLICATE_M = 1e-5
+"""Vertices closer than this (m) to the one before are repeats. Far below a plan's precision
+(HouseExpo's are centimetres) and far above the 1e-6 m that the walls made of the edges are
+rounded to, so every edge kept still has a length once its wall's ends are rounded."""
 
 
 def read_contour(path: Path) -> tuple[np.ndarray, str]:
@@ -37,6 +43,8 @@ def read_contour(path: Path) -> tuple[np.ndarray, str]:
             f"HouseExpo plan {path} is not valid JSON: {exc.msg} at line {exc.lineno} "
             f"column {exc.colno}"
         ) from None
+    except RecursionError:  # the decoder recurses once per nesting level
+        raise UserError(f"HouseExpo plan {path} is not a plan: its JSON nests too deeply") from None
     if not isinstance(data, dict):
         raise UserError(f"HouseExpo plan {path} must hold a JSON object with 'verts'")
     verts = data.get("verts")
@@ -49,9 +57,16 @@ def read_contour(path: Path) -> tuple[np.ndarray, str]:
             or not all(isinstance(c, int | float) and not isinstance(c, bool) for c in v)
         ):
             raise UserError(f"HouseExpo plan {path}: verts[{i}] is not an [x, y] pair: {v!r}")
-    pts = np.array(verts, dtype=float).reshape(-1, 2)
-    if not np.isfinite(pts).all():
-        raise UserError(f"HouseExpo plan {path}: the contour has non-finite coordinates")
+    if len(verts) > MAX_CONTOUR_VERTICES:
+        raise UserError(
+            f"HouseExpo plan {path} has {len(verts)} vertices, more than "
+            f"{MAX_CONTOUR_VERTICES} (limit, see slam_uav/limits.py)"
+        )
+    try:
+        pts = np.array(verts, dtype=float).reshape(-1, 2)
+    except OverflowError:  # JSON integers have no size limit; floats end at 1.8e308
+        raise UserError(f"HouseExpo plan {path}: a coordinate is too large for a float") from None
+    check_coordinates(pts.ravel(), f"HouseExpo plan {path}")
     pts = _drop_repeats(pts)
     problem = contour_problem(pts)
     if problem:
@@ -61,14 +76,15 @@ def read_contour(path: Path) -> tuple[np.ndarray, str]:
 
 
 def _drop_repeats(pts: np.ndarray) -> np.ndarray:
-    if len(pts) == 0:
-        return pts
-    keep = np.ones(len(pts), dtype=bool)
-    keep[1:] = np.hypot(*np.diff(pts, axis=0).T) > _DUPLICATE_M
-    pts = pts[keep]
-    while len(pts) > 1 and math.dist(pts[0], pts[-1]) <= _DUPLICATE_M:
-        pts = pts[:-1]
-    return pts
+    """``pts`` without the vertices within :data:`DUPLICATE_M` of the last one kept (and of
+    the first, at the end)."""
+    kept: list[np.ndarray] = []
+    for p in pts:
+        if not kept or math.dist(kept[-1], p) > DUPLICATE_M:
+            kept.append(p)
+    while len(kept) > 1 and math.dist(kept[0], kept[-1]) <= DUPLICATE_M:
+        kept.pop()
+    return np.array(kept, dtype=float).reshape(-1, 2)
 
 
 def signed_area_m2(pts: np.ndarray) -> float:

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from slam_uav.io.houseexpo import read_contour, signed_area_m2
+from slam_uav.limits import check_extent
 from slam_uav.world.world_completion import complete_world
 from slam_uav.world.world_spec import Wall, WorldSpec
 
@@ -50,6 +51,8 @@ def import_houseexpo(path: str | Path) -> WorldSpec:
     """The world of a HouseExpo JSON plan: contour walls, generated starts and anchors."""
     path = Path(path)
     pts, plan_id = read_contour(path)
+    lo, hi = pts.min(axis=0) - WALL_THICKNESS_M, pts.max(axis=0) + WALL_THICKNESS_M
+    check_extent((*lo, *hi), f"HouseExpo plan {path}")  # before walls and rasters are made
     spec, _ = complete_world(
         world_name(plan_id),
         contour_walls(pts),
