@@ -23,6 +23,9 @@ The numbers, and why:
   header before the pixels are decoded: the same cell budget as the world area (a 316 m square
   at 0.05 m a pixel). Pillow's own guard (a warning above 8.9e7 pixels, an error above 1.8e8)
   would let a 1e8-pixel map through to a 2 GB decode.
+* :data:`MIN_MAP_RESOLUTION_M` (1 mm): a map_server map's cell; its walls are boxes a cell
+  thick whose coordinates are rounded to 1e-6 m, and a cell below ~1e-5 m rounds to nothing.
+  Real maps use 1-10 cm.
 * :data:`MAX_CONTOUR_VERTICES` (2,000): a HouseExpo contour; the self-intersection check
   compares every pair of edges (4e6 pairs, ~0.3 s). Real plans have tens to hundreds.
 * :data:`MAX_DOCUMENT_VALUES` (1e6): the values (mapping entries, list items, scalars) of a
@@ -43,6 +46,7 @@ MAX_COORDINATE_M = 10_000.0
 MAX_WORLD_SIDE_M = 1_000.0
 MAX_WORLD_AREA_M2 = 100_000.0
 MAX_IMAGE_PIXELS = 40_000_000
+MIN_MAP_RESOLUTION_M = 0.001
 MAX_CONTOUR_VERTICES = 2_000
 MAX_DOCUMENT_VALUES = 1_000_000
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +28,7 @@ from PIL import Image, UnidentifiedImageError
 from slam_uav.errors import UserError
 from slam_uav.io.atomic import atomic_write_bytes, atomic_write_text
 from slam_uav.io.text_file import read_user_text
+from slam_uav.limits import MAX_IMAGE_PIXELS, check_coordinates, check_image_pixels
 
 UNKNOWN_PIXEL = 205
 OCCUPIED_THRESH = 0.65
@@ -151,6 +153,8 @@ def _read_yaml(path: Path) -> dict[str, Any]:
     except yaml.YAMLError as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise UserError(f"map file {path} is not valid YAML: {first}") from None
+    except RecursionError:  # the YAML composer recurses once per nesting level
+        raise UserError(f"map file {path} is not a map: its YAML nests too deeply") from None
     if not isinstance(meta, dict):
         raise UserError(f"map file {path} must hold a mapping (image, resolution, origin, ...)")
     return meta
@@ -189,6 +193,7 @@ def _origin(meta: dict[str, Any], path: Path) -> tuple[float, float]:
     if not isinstance(origin, list) or len(origin) not in (2, 3):
         raise UserError(f"map {path}: 'origin' must be [x, y, yaw], got {origin!r}")
     x, y = (_number(v, "origin", path) for v in origin[:2])
+    check_coordinates((x, y), f"map {path}: 'origin'")
     yaw = _number(origin[2], "origin", path) if len(origin) == 3 else 0.0
     if abs(yaw) > 1e-9:
         raise UserError(f"map {path}: a rotated origin (yaw {yaw}) is not supported")
@@ -196,26 +201,40 @@ def _origin(meta: dict[str, Any], path: Path) -> tuple[float, float]:
 
 
 def _read_image(path: Path) -> np.ndarray:
-    """8-bit grey pixels of a PGM/PNG; colour images are averaged over RGB like map_server."""
+    """8-bit grey pixels of a PGM/PNG; colour images are averaged over RGB like map_server.
+
+    The size in the header is checked (:data:`slam_uav.limits.MAX_IMAGE_PIXELS`) before the
+    pixels are decoded; Pillow's own decompression-bomb guard, higher, never speaks first."""
     try:
-        with Image.open(path) as img:
-            img.load()
-            mode = img.mode
-            if mode == "P":
-                img = img.convert("RGBA")
-                mode = img.mode
-            if mode in ("L", "LA"):
-                pixels = np.asarray(img)[..., 0] if mode == "LA" else np.asarray(img)
-            elif mode in ("RGB", "RGBA"):
-                rgb = np.asarray(img)[..., :3].astype(np.float64)
-                pixels = np.rint(rgb.mean(axis=-1)).astype(np.uint8)
-            elif mode == "1":
-                pixels = np.asarray(img.convert("L"))
-            else:
-                raise UserError(f"map image {path}: unsupported pixel format {mode}")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            with Image.open(path) as img:
+                check_image_pixels(*img.size, f"map image {path}")
+                img.load()
+                pixels = _grey_pixels(img, path)
     except FileNotFoundError:
         raise UserError(f"map image {path} does not exist") from None
+    except Image.DecompressionBombError:  # raised by Image.open above 1.8e8 pixels
+        raise UserError(
+            f"map image {path} has more than {MAX_IMAGE_PIXELS:,} pixels (limit, see "
+            "slam_uav/limits.py)"
+        ) from None
     except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise UserError(f"map image {path} cannot be read: {first}") from None
     return np.asarray(pixels, dtype=np.uint8)
+
+
+def _grey_pixels(img: Image.Image, path: Path) -> np.ndarray:
+    mode = img.mode
+    if mode == "P":
+        img = img.convert("RGBA")
+        mode = img.mode
+    if mode in ("L", "LA"):
+        return np.asarray(img)[..., 0] if mode == "LA" else np.asarray(img)
+    if mode in ("RGB", "RGBA"):
+        rgb = np.asarray(img)[..., :3].astype(np.float64)
+        return np.rint(rgb.mean(axis=-1)).astype(np.uint8)
+    if mode == "1":
+        return np.asarray(img.convert("L"))
+    raise UserError(f"map image {path}: unsupported pixel format {mode}")

@@ -34,6 +34,7 @@ from scipy import ndimage
 
 from slam_uav.errors import UserError
 from slam_uav.io.map_server import read_map, read_map_yaml
+from slam_uav.limits import MIN_MAP_RESOLUTION_M, check_coordinates, check_extent
 from slam_uav.world.world_completion import complete_world
 from slam_uav.world.world_spec import Wall, WorldSpec
 
@@ -146,6 +147,28 @@ def world_name(yaml_path: Path) -> str:
     return f"map_{slug}"
 
 
+def _check_size(
+    path: Path, origin: tuple[float, float], res: float, shape: tuple[int, int]
+) -> None:
+    """:class:`UserError` for a map beyond the limits of :mod:`slam_uav.limits`: its cells
+    (walls a cell thick must survive rounding), its footprint and its far corner."""
+    if res < MIN_MAP_RESOLUTION_M:
+        raise UserError(
+            f"map {path}: resolution {res:g} m is finer than {MIN_MAP_RESOLUTION_M:g} m "
+            "(limit, see slam_uav/limits.py)"
+        )
+    if res > MAX_THICKNESS_M:  # a one-cell wall would be thicker than a wall may be
+        raise UserError(
+            f"map {path}: resolution {res:g} m is coarser than {MAX_THICKNESS_M:g} m, the "
+            "thickest wall a world may have"
+        )
+    pad = SKIN_CELLS * res  # the closed world's border, solid
+    x0, y0 = origin[0] - pad, origin[1] - pad
+    x1, y1 = origin[0] + shape[1] * res + pad, origin[1] + shape[0] * res + pad
+    check_extent((x0, y0, x1, y1), f"map {path}")
+    check_coordinates((x0, y0, x1, y1), f"map {path}")
+
+
 def import_map_server(path: str | Path) -> WorldSpec:
     """The world of a map_server map: skin wall boxes, generated starts and anchors."""
     path = Path(path)
@@ -160,6 +183,7 @@ def import_map_server(path: str | Path) -> WorldSpec:
                 f"map {path}: the image is {cols} x {rows} pixels but the YAML says "
                 f"{key} {meta[key]!r}"
             )
+    _check_size(path, origin, res, values.shape)
     solid = solid_cells(values)
     if solid.all():
         raise UserError(f"map {path} has no free space (every cell is occupied or unknown)")
