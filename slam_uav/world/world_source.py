@@ -71,7 +71,7 @@ def world_kind(name_or_path: str | Path) -> str:
         )
     try:
         data = yaml.safe_load(path.read_text())
-    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+    except (OSError, UnicodeDecodeError, yaml.YAMLError, RecursionError):
         return "spec"  # the spec loader reports the problem in its own words
     return "map_server" if isinstance(data, dict) and "image" in data else "spec"
 

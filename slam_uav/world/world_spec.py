@@ -21,7 +21,7 @@ import os
 from dataclasses import dataclass
 from importlib.resources import files
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 import yaml
@@ -36,9 +36,16 @@ from pydantic import (
 )
 
 from slam_uav.errors import UserError
+from slam_uav.limits import (
+    MAX_COORDINATE_M,
+    check_extent,
+    extent_problem,
+)
 
-XY = tuple[float, float]
-XYZ = tuple[float, float, float]
+Coordinate = Annotated[float, Field(ge=-MAX_COORDINATE_M, le=MAX_COORDINATE_M)]
+"""A world coordinate, m: finite and within :data:`slam_uav.limits.MAX_COORDINATE_M`."""
+XY = tuple[Coordinate, Coordinate]
+XYZ = tuple[Coordinate, Coordinate, Coordinate]
 
 PERSON_RADIUS_M = 0.25
 PERSON_HEIGHT_M = 1.8
@@ -161,7 +168,8 @@ Solid = Box | Cylinder
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    # no NaN or infinity in any number of a spec: geometry of them is meaningless
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class Door(_Model):
@@ -281,8 +289,8 @@ class Anchor(_Model):
 class StartPose(_Model):
     """A take-off pose on the floor: position (world xy, m) and heading (deg, CCW from +x)."""
 
-    x: float
-    y: float
+    x: Coordinate
+    y: Coordinate
     yaw_deg: float = 0.0
 
     @property
@@ -337,7 +345,21 @@ class WorldSpec(_Model):
         for i, w in enumerate(self.walls):
             if w.height_m is not None and w.height_m > self.wall_height_m:
                 raise ValueError(f"wall {i} is taller than the ceiling ({self.wall_height_m:g} m)")
+        problem = extent_problem(*self.bounds_xy())  # slam_uav/limits.py: before any raster
+        if problem:
+            raise ValueError(f"the world is too large: {problem} (limit, see slam_uav/limits.py)")
         return self
+
+    def outside_footprint(self) -> str | None:
+        """Which start or tour waypoint lies outside the solids' footprint (where the world's
+        rasters end), or None."""
+        x0, y0, x1, y1 = self.bounds_xy()
+        points = [(f"start {i}", s.xy) for i, s in enumerate(self.starts)]
+        points += [(f"tour waypoint {i}", p) for i, p in enumerate(self.tour)]
+        for what, (x, y) in points:
+            if not (x0 <= x <= x1 and y0 <= y <= y1):
+                return f"{what} ({x:g}, {y:g}) lies outside the walls' footprint"
+        return None
 
     # -- geometry -----------------------------------------------------------------------
 
@@ -467,10 +489,14 @@ def _load_file(path: Path) -> WorldSpec:
         text = path.read_text()
     except OSError as exc:
         raise UserError(f"cannot read world spec {path}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise UserError(f"world spec {path} is not a text YAML file") from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         raise UserError(f"world spec {path} is not valid YAML: {_yaml_problem(exc)}") from None
+    except RecursionError:  # the YAML composer recurses once per nesting level
+        raise UserError(f"world spec {path} is not a spec: its YAML nests too deeply") from None
     if not isinstance(data, dict):
         raise UserError(f"world spec {path} must hold a mapping")
     try:
@@ -484,6 +510,8 @@ def _load_file(path: Path) -> WorldSpec:
         raise UserError(f"world spec {path}: {loc}: {msg}") from None
     if spec.name != path.stem:
         raise UserError(f"world spec {path}: name '{spec.name}' must match the file name")
+    if problem := spec.outside_footprint():  # the truth raster would not hold it
+        raise UserError(f"world spec {path}: {problem}")
     spec._source_path = path.resolve()
     return spec
 
@@ -514,6 +542,7 @@ def rasterize_solid_list(
     floor-plan generator use it before the spec, which needs its start poses, exists)."""
     res = float(resolution_m)
     x0, y0, x1, y1 = solids_bounds_xy(solids)
+    check_extent((x0, y0, x1, y1), "the world")  # slam_uav/limits.py: before the allocation
     ox = math.floor(round((x0 - margin_m) / res, 6)) * res
     oy = math.floor(round((y0 - margin_m) / res, 6)) * res
     cols = math.ceil(round((x1 + margin_m - ox) / res, 6))
