@@ -173,7 +173,12 @@ def spec_yaml_text(spec: WorldSpec) -> str:
     """``spec`` as world spec YAML (every field; floats as Python writes them, so the file
     loads back to the same spec)."""
     data = spec.model_dump(mode="json")
-    header = f"# {spec.description}\n" if spec.description else ""
+    # every line of the description a comment of printable characters (YAML refuses control
+    # characters even in comments): an imported plan's id may hold anything
+    lines = (
+        "".join(c if c.isprintable() else " " for c in t) for t in spec.description.splitlines()
+    )
+    header = "".join(f"# {line}\n" for line in lines)
     return header + yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
 
 

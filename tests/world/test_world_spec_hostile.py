@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from slam_uav.errors import UserError
 from slam_uav.world.truth_map import free_area_m2, truth_raster
-from slam_uav.world.world_source import resolve_world, world_kind
+from slam_uav.world.world_source import resolve_world, world_kind, write_spec
 from slam_uav.world.world_spec import load_world_spec, worlds_dir
 from slam_uav.world.world_urdf import world_urdf_files
 
@@ -162,3 +162,12 @@ def test_a_billion_laughs_spec_is_refused_quickly(tmp_path):
     got = result_or_user_error(load_world_spec, _write(tmp_path, doc))
     assert isinstance(got, UserError)
     assert time.perf_counter() - t0 < 5.0
+
+
+@settings(max_examples=40)
+@given(description=st.text(max_size=40))
+def test_any_description_writes_a_spec_that_loads_back(tmp_path, description):
+    """An imported plan's id lands in the description, line breaks and all."""
+    spec = load_world_spec("small").model_copy(update={"description": description})
+    back = write_spec(spec, tmp_path / "copy.yaml")  # checks that the text loads back
+    assert back.description == description
