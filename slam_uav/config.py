@@ -14,10 +14,15 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from slam_uav.errors import UserError
+from slam_uav.limits import check_document_size
 
 
 class Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+    # no NaN or infinity in any value: no field means "unbounded" by inf, and a gain, rate or
+    # noise of inf or NaN passes an open bound (gt=0) and wrecks the run that uses it
+    model_config = ConfigDict(
+        extra="forbid", validate_assignment=True, frozen=False, allow_inf_nan=False
+    )
 
 
 class PhysicsConfig(Section):
@@ -680,6 +685,8 @@ def _read_file(path: Path) -> dict[str, Any]:
         text = path.read_text()
     except OSError as exc:
         raise UserError(f"cannot read config file {path}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise UserError(f"config file {path} is not a text file (UTF-8)") from None
     try:
         if path.suffix.lower() == ".toml":
             data = tomllib.loads(text)
@@ -690,8 +697,11 @@ def _read_file(path: Path) -> dict[str, Any]:
     except (tomllib.TOMLDecodeError, yaml.YAMLError) as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise UserError(f"config file {path} is not valid: {first}") from None
+    except RecursionError:  # both parsers recurse once per nesting level
+        raise UserError(f"config file {path} is not valid: it nests too deeply") from None
     if not isinstance(data, dict):
         raise UserError(f"config file {path} must hold a mapping of sections")
+    check_document_size(data, f"config file {path}")  # YAML aliases, before validation
     return data
 
 
@@ -733,8 +743,9 @@ def parse_override(text: str) -> tuple[str, Any]:
         raise UserError(f"--set expects key=value, got '{text}'")
     try:
         value = yaml.safe_load(raw) if raw.strip() else raw
-    except yaml.YAMLError:
+    except (yaml.YAMLError, RecursionError):
         value = raw
+    check_document_size(value, f"--set {key.strip()}")  # a recursive alias: &a [*a]
     return key.strip(), value
 
 
