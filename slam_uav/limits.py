@@ -10,7 +10,9 @@ The numbers, and why:
 * :data:`MAX_COORDINATE_M` (10 km): every coordinate of a world (walls, obstacles, anchors,
   starts, tour, a map's origin) lies within this distance of the origin, and is finite. Far
   enough for any building in any local frame; near enough that the recording's float32
-  positions (rerun) keep 1 mm and nothing overflows (1e308 did, in the raster's size).
+  positions (rerun) keep 1 mm and nothing overflows (1e308 did, in the raster's size). A
+  range dataset's positions, ranges and odometry steps obey it too (the range-only back end
+  failed on a 1e300 m range or a -1e6 m step).
 * :data:`MAX_WORLD_SIDE_M` (1 km) and :data:`MAX_WORLD_AREA_M2` (100,000 m², e.g. 316 m x
   316 m): a world's footprint (the box around its walls and obstacles). The footprint, plus a
   1 m margin, is rasterised at 0.05 m (the completion of an imported plan: free space,

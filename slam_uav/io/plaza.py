@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from slam_uav.errors import UserError
+from slam_uav.limits import MAX_COORDINATE_M, check_coordinates
 
 __all__ = ["PlazaData", "plaza_paths", "read_plaza"]
 
@@ -73,8 +74,14 @@ def read_plaza(prefix: str | os.PathLike[str]) -> PlazaData:
     if np.any(td[:, 3] < 0):
         row = int(np.argmax(td[:, 3] < 0)) + 1
         raise UserError(f"{td_path}: row {row}: negative range")
+    _check_lengths(dr[:, 1], dr_path, "odometry step")
+    _check_lengths(td[:, 3], td_path, "range")
+    _check_ids(td[:, 1:3], td_path, "sender and beacon ids")
     td = td[np.argsort(td[:, 0], kind="stable")]
     gt, tl, drp = _read_mat(mat_path)
+    _check_ids(tl[:, :1], mat_path, "TL's beacon ids")
+    for name, xy in (("GT", gt[:, 1:3]), ("TL", tl[:, 1:3]), ("DRp", drp[:, 1:3])):
+        check_coordinates(xy.ravel(), f"{mat_path}: {name}")
     beacons = {int(row[0]): row[1:3].astype(float).copy() for row in tl}
     unknown = sorted({int(j) for j in np.unique(td[:, 2])} - set(beacons))
     if unknown:
@@ -92,6 +99,27 @@ def read_plaza(prefix: str | os.PathLike[str]) -> PlazaData:
         ground_truth=gt,
         dead_reckoning=drp,
     )
+
+
+def _check_lengths(values: np.ndarray, path: Path, what: str) -> None:
+    """:class:`UserError` for a length (m) beyond :data:`slam_uav.limits.MAX_COORDINATE_M`:
+    the back end's solves fail on such numbers (a 1e300 m range, a -1e6 m step)."""
+    bad = np.abs(values) > MAX_COORDINATE_M
+    if bad.any():
+        row = int(np.argmax(bad)) + 1
+        raise UserError(
+            f"{path}: row {row}: {what} {values[row - 1]:g} m is beyond "
+            f"{MAX_COORDINATE_M:g} m (limit, see slam_uav/limits.py)"
+        )
+
+
+def _check_ids(ids: np.ndarray, path: Path, what: str) -> None:
+    """:class:`UserError` unless every id is a whole number an ``int32`` holds (an id of
+    1e300 became a different integer in each of the two files that name it)."""
+    bad = (ids != np.round(ids)) | (np.abs(ids) >= 2**31)
+    if bad.any():
+        row = int(np.argwhere(bad)[0][0])
+        raise UserError(f"{path}: {what} must be integers, got {ids[bad][0]:g} (row {row + 1})")
 
 
 def _read_table(path: Path, ncols: int) -> np.ndarray:
