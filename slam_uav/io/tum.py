@@ -8,6 +8,7 @@ rotating the body frame into the world frame. The format is what ``evo_ape tum``
 from __future__ import annotations
 
 import io
+import math
 import os
 from pathlib import Path
 
@@ -47,7 +48,8 @@ def read_tum(path: str | os.PathLike[str]) -> tuple[np.ndarray, np.ndarray, np.n
     """Read a TUM file: ``(t (N,) s, xyz (N, 3) m, q (N, 4) xyzw)``, all float64.
 
     Blank lines and ``#`` comments are skipped. Raises :class:`UserError` for a missing or
-    malformed file (the message names the file and, when it can, the line).
+    malformed file, a non-finite value included (the message names the file and, when it
+    can, the line).
     """
     path = Path(path)
     try:
@@ -86,7 +88,10 @@ def _parse(text: str, path: Path) -> np.ndarray:
         if len(fields) != 8:
             raise UserError(f"{path}:{lineno}: expected 8 values 't x y z qx qy qz qw'")
         try:
-            rows.append([float(f) for f in fields])
+            row = [float(f) for f in fields]
         except ValueError as exc:
             raise UserError(f"{path}:{lineno}: {exc}") from exc
+        if not all(math.isfinite(v) for v in row):  # what write_tum refuses to write
+            raise UserError(f"{path}:{lineno}: non-finite value")
+        rows.append(row)
     return np.array(rows, dtype=float).reshape(-1, 8)
