@@ -19,6 +19,7 @@ from slam_uav.io.ros2_bag import (
     ANCHOR_MARKER_NS,
     ANCHOR_PREFIX,
 )
+from slam_uav.limits import coordinate_problem
 from slam_uav.types import Altitude, ImuSample, LidarScan, UwbEpoch, UwbRange
 
 
@@ -115,6 +116,11 @@ class Ros2BagReader:
         for _, _, msg in self.messages("/tf_static"):
             for tf in msg.transforms:
                 xyz, q = _transform_arrays(tf.transform)
+                if problem := coordinate_problem(xyz):  # mounts and anchors: positions, m
+                    raise UserError(
+                        f"bag {self.path}: /tf_static {tf.header.frame_id} -> "
+                        f"{tf.child_frame_id}: {problem}"
+                    )
                 frames[tf.child_frame_id] = StaticFrame(tf.header.frame_id, xyz, q)
         return frames
 
@@ -126,12 +132,15 @@ class Ros2BagReader:
             for mk in msg.markers:
                 if mk.ns == ANCHOR_MARKER_NS:
                     p = mk.pose.position
+                    if problem := coordinate_problem((p.x, p.y, p.z)):
+                        raise UserError(f"bag {self.path}: /uwb/anchors {mk.id}: {problem}")
                     found[int(mk.id)] = np.array([p.x, p.y, p.z])
         if found:
             return found
         for child, frame in self.static_frames().items():
-            if child.startswith(ANCHOR_PREFIX) and child[len(ANCHOR_PREFIX) :].isdigit():
-                found[int(child[len(ANCHOR_PREFIX) :])] = frame.translation_m.copy()
+            anchor = anchor_id(child)
+            if anchor is not None:
+                found[anchor] = frame.translation_m.copy()
         return found
 
     def frame_track(self, parent: str, child: str) -> FrameTrack | None:
@@ -152,8 +161,13 @@ class Ros2BagReader:
     def maps(self) -> list[BagMap]:
         """Every ``/map`` message as a :class:`BagMap`."""
         out = []
-        for _, _, msg in self.messages("/map"):
+        for _, ns, msg in self.messages("/map"):
             info = msg.info
+            if len(msg.data) != info.height * info.width:
+                raise UserError(
+                    f"bag {self.path}: /map at {ns / 1e9:.3f} s holds {len(msg.data)} cells, "
+                    f"not {info.height} x {info.width}"
+                )
             values = np.asarray(msg.data, dtype=np.int8).reshape(info.height, info.width)
             origin = (float(info.origin.position.x), float(info.origin.position.y))
             out.append(
@@ -236,13 +250,17 @@ def imu_from_msg(msg: Any) -> ImuSample:
 
 def uwb_from_msg(msg: Any, anchors: dict[int, np.ndarray]) -> UwbRange | None:
     """A ``/uwb`` Range as a :class:`UwbRange` (None: not an anchor of ``anchors``)."""
-    frame = msg.header.frame_id
-    if not frame.startswith(ANCHOR_PREFIX) or not frame[len(ANCHOR_PREFIX) :].isdigit():
-        return None
-    anchor = int(frame[len(ANCHOR_PREFIX) :])
-    if anchor not in anchors or not math.isfinite(msg.range):
+    anchor = anchor_id(msg.header.frame_id)
+    if anchor is None or anchor not in anchors or not math.isfinite(msg.range):
         return None
     return UwbRange(_stamp_s(msg.header.stamp), anchor, float(msg.range), anchors[anchor], True)
+
+
+def anchor_id(frame: str) -> int | None:
+    """The id in an anchor's frame name ``uwb_anchor_<id>`` (ASCII digits), else None."""
+    digits = frame[len(ANCHOR_PREFIX) :] if frame.startswith(ANCHOR_PREFIX) else ""
+    # str.isdigit() alone also takes '²', which int() refuses
+    return int(digits) if digits.isascii() and digits.isdigit() else None
 
 
 def _range_value(msg: Any) -> float:
