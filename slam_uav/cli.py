@@ -662,12 +662,10 @@ def replay_plaza_cmd(
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     from slam_uav.config import load_config
-    from slam_uav.mission import prepare_output_dir
     from slam_uav.mission.replay import run_plaza_replay
 
     options = load_config(config, set_ or []).replay
     out_dir = out if out is not None else Path("runs") / f"replay-{Path(prefix).name}"
-    prepare_output_dir(out_dir)
     progress = Progress(
         TextColumn("[bold]replay"),
         BarColumn(),

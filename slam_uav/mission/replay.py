@@ -25,7 +25,7 @@ import numpy as np
 from slam_uav.config import FactorGraphConfig, RangeOnlyGraphConfig, ReplayConfig
 from slam_uav.errors import UserError
 from slam_uav.eval.trajectory_metrics import ate_rmse, position_errors, rpe
-from slam_uav.io.atomic import atomic_write_text
+from slam_uav.io.atomic import atomic_write_text, remove_quietly, temp_path_for
 from slam_uav.io.plaza import PlazaData, read_plaza
 from slam_uav.io.tum import write_tum
 from slam_uav.slam import se2
@@ -62,8 +62,8 @@ def run_plaza_replay(
     """
     wall0 = time.perf_counter()
     opts = ReplayConfig() if options is None else options
+    data = read_plaza(prefix)  # first: a bad dataset leaves no output folder behind
     out = _prepare_out_dir(out_dir)
-    data = read_plaza(prefix)
     est = estimate_range_only(_inputs(data), opts, cfg, progress)
     results = _results(data, est, opts)
     results["timing"] = _timing(est, wall0)
@@ -90,6 +90,7 @@ def _prepare_out_dir(out_dir: str | Path) -> Path:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise UserError(f"cannot create output folder {out}: {exc.strerror or exc}") from None
+    remove_quietly(temp_path_for(out / "results.json"))  # writable now, not after the work
     return out
 
 
