@@ -737,7 +737,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         command.main(args=args, prog_name="slam-uav", standalone_mode=False)
     except UserError as exc:
-        console.print(f"slam-uav: error: {exc}", markup=False, highlight=False, soft_wrap=True)
+        message = " ".join(str(exc).splitlines())  # one line, whatever a name in it holds
+        console.print(f"slam-uav: error: {message}", markup=False, highlight=False, soft_wrap=True)
         return 2
     except typer.Abort:
         console.print("slam-uav: aborted", markup=False)
