@@ -247,6 +247,13 @@ class OccupancyGrid:
         hit_c = np.floor(ends[hit, 0] / res).astype(np.int64)
         hit_r = np.floor(ends[hit, 1] / res).astype(np.int64)
         u1, v1 = free_ends[:, 0] / res, free_ends[:, 1] / res
+        # a beam ending exactly on a grid corner crosses its last two lines at once (both
+        # would enter the end cell): nudge that end as the origin, which moves the beam off
+        # every corner; the nudge is positive, so the end cell (floor) is the same
+        corner = (u1 == np.floor(u1)) & (v1 == np.floor(v1))
+        if corner.any():
+            u1 = np.where(corner, u1 + _TIE_BREAK_CELLS[0], u1)
+            v1 = np.where(corner, v1 + _TIE_BREAK_CELLS[1], v1)
         c1 = np.floor(u1).astype(np.int64)
         r1 = np.floor(v1).astype(np.int64)
         box = _cell_box(c0, r0, np.concatenate((c1, hit_c)), np.concatenate((r1, hit_r)))

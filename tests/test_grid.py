@@ -286,18 +286,23 @@ def test_matches_cell_by_cell_reference(seed: int) -> None:
 
 
 def test_a_grazing_beam_does_not_clear_a_wall_the_same_scan_hits():
-    """A wall along y = 1 m: two beams hit it, a third runs along it 1 cm off its surface."""
-    origin = np.array([0.0, 0.0])
-    ends = np.array([[2.0, 1.0], [2.4, 0.99], [4.0, 0.99]])
+    """A wall whose surface cells are the row y = 1.0 .. 1.05 m: two beams hit it, a third
+    grazes it (3 degrees), passing through the first hit's cell on its way along the wall.
+
+    (The first hit used to end exactly on a grid corner, (2.0, 1.0): the walk then crossed
+    its last two lines at once and cleared the beam's own hit cell, which the shield hid;
+    there was no grazing beam near it.)"""
+    origin = np.array([0.0, 0.9])
+    ends = np.array([[2.02, 1.02], [2.42, 1.02], [4.0, 1.11]])
     hits = np.array([True, True, False])
     shielded = _grid(protect_hit_cells=True)
     plain = _grid(protect_hit_cells=False)
     for g in (shielded, plain):
         for _ in range(5):
             g.update_scan(origin, ends, hits)
-    assert _value_at(shielded, (2.02, 1.0)) > 0.0  # still occupied
-    assert _value_at(shielded, (2.02, 1.0)) > _value_at(plain, (2.02, 1.0))
-    assert _value_at(shielded, (1.0, 0.5)) < 0.0  # open space is still cleared
+    assert _value_at(shielded, (2.02, 1.02)) > 0.0  # still occupied
+    assert _value_at(shielded, (2.02, 1.02)) > _value_at(plain, (2.02, 1.02))
+    assert _value_at(shielded, (1.0, 0.955)) < 0.0  # open space is still cleared
 
 
 # ------------------------------------------------------------------ surface margin
