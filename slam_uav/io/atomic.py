@@ -57,18 +57,18 @@ def commit(tmp: Path, path: Path) -> None:
 def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     """Yield a temporary path in ``path``'s directory; rename it to ``path`` on success.
 
-    If the body raises, the temporary file is removed and ``path`` is left untouched (the
-    exception propagates). Use it for writers that want a file name, e.g.
-    ``with atomic_path(out / "map.pgm") as tmp: image.save(tmp)``.
+    If the body or the rename raises (a KeyboardInterrupt included), the temporary file is
+    removed and ``path`` is left untouched (the exception propagates). Use it for writers
+    that want a file name, e.g. ``with atomic_path(out / "map.pgm") as tmp: image.save(tmp)``.
     """
     path = Path(path)
     tmp = temp_path_for(path)
     try:
         yield tmp
+        commit(tmp, path)  # inside: an interrupt during the rename leaves no temporary either
     except BaseException:
         remove_quietly(tmp)
         raise
-    commit(tmp, path)
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
