@@ -150,6 +150,12 @@ def _serve(read_fd: int, write_fd: int) -> None:
 
 
 if __name__ == "__main__":  # python -m slam_uav.sim.ray_worker READ_FD WRITE_FD
+    import signal
+
     from slam_uav.sim.ray_worker import _serve as serve  # the package's module, not __main__
 
+    # a Ctrl-C in the terminal reaches the whole process group: the simulator, not the
+    # worker, decides (it finishes the step, or the run); the worker ends when its pipe does
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_IGN)
     serve(int(sys.argv[1]), int(sys.argv[2]))
