@@ -1,7 +1,10 @@
 """The ``slam-uav`` command line (typer + rich).
 
 User mistakes (unknown world/nav/config key, bad value, unwritable output) print one line
-``slam-uav: error: ...`` and exit with code 2; a timed-out mission still exits 0.
+``slam-uav: error: ...`` and exit with code 2; a timed-out mission still exits 0. SIGINT or
+SIGTERM stops ``slam-uav run`` after the current physics step: its outputs are written
+(``reason: interrupted``), then the process ends by that signal, which the shell reports as
+130 or 143 (so a shell loop stops too); a second signal abandons the run at once.
 
 ``--help`` answers fast: what a command needs (the config and its pydantic models, rich tables
 and progress bars, the simulator) is imported inside the command, never at module level.
@@ -25,6 +28,7 @@ from slam_uav.errors import UserError
 if TYPE_CHECKING:
     from rich.progress import Progress
 
+    from slam_uav.mission.interrupt import StopRequest
     from slam_uav.mission.recording import MissionStatus, ProgressCallback
 
 
@@ -258,15 +262,18 @@ def run_cmd(
         return
     out_dir = out if out is not None else _run_dir(world, nav, start, seed)
     rrd_path = None if no_rrd else (rrd if rrd is not None else out_dir / "run.rrd")
-    outcome = _with_mission_progress(
+    outcome, stop = _with_mission_progress(
         f"{Path(world).stem} {nav}",
         cfg.mission.time_limit_for(Path(world).stem),
         quiet,
-        lambda report: run_mission(world, nav, start, cfg, out_dir, rrd_path, report, bag),
+        lambda report, stop: run_mission(
+            world, nav, start, cfg, out_dir, rrd_path, report, bag, stop
+        ),
     )
     _print_summary(f"mission {out_dir}", outcome.results, RUN_SUMMARY_KEYS)
     wrote = [p for p in (rrd_path, bag) if p is not None]
     out_console.print(f"wrote {out_dir / 'results.json'}" + "".join(f", {p}" for p in wrote))
+    _exit_if_interrupted(stop)
 
 
 def _team_starts(world: str, start: int, vehicles: int, starts: str | None) -> list[int] | None:
@@ -310,17 +317,20 @@ def _run_team(
     )
     rrd, no_rrd = recording
     rrd_path = None if no_rrd else (rrd if rrd is not None else out_dir / "run.rrd")
-    outcome = _with_mission_progress(
+    outcome, stop = _with_mission_progress(
         f"{Path(world).stem} {nav} x{len(starts)}",
         cfg.mission.time_limit_for(Path(world).stem),
         quiet,
-        lambda report: run_team_mission(world, nav, starts, cfg, out_dir, rrd_path, report),
+        lambda report, stop: run_team_mission(
+            world, nav, starts, cfg, out_dir, rrd_path, report, stop
+        ),
     )
     r = outcome.results
     _print_summary(f"team mission {out_dir}", r, (*RUN_SUMMARY_KEYS, *TEAM_SUMMARY_KEYS))
     for u in r["uav"]:
         out_console.print(vehicle_line(u), markup=False, highlight=False)
     out_console.print(f"wrote {out_dir / 'results.json'}" + (f", {rrd_path}" if rrd_path else ""))
+    _exit_if_interrupted(stop)
 
 
 def _run_dir(world: str, nav: str, start: int, seed: int) -> Path:
@@ -418,18 +428,34 @@ T = TypeVar("T")
 
 
 def _with_mission_progress(
-    label: str, total_s: float, quiet: bool, fly: Callable[[ProgressCallback], T]
-) -> T:
-    """``fly(report)`` under a progress bar (none with ``quiet`` or off a terminal) of sim
-    time done of ``total_s`` (s), coverage, the vehicles' state and the real-time factor."""
+    label: str,
+    total_s: float,
+    quiet: bool,
+    fly: Callable[[ProgressCallback, StopRequest], T],
+) -> tuple[T, StopRequest]:
+    """``fly(report, stop)`` under a progress bar (none with ``quiet`` or off a terminal) of
+    sim time done of ``total_s`` (s), coverage, the vehicles' state and the real-time factor,
+    with SIGINT and SIGTERM turned into ``stop`` (:mod:`slam_uav.mission.interrupt`)."""
+    from slam_uav.mission.interrupt import stop_on_signals
+
     progress = _mission_progress(disable=quiet or not console.is_terminal)
-    with progress:
+    with progress, stop_on_signals() as stop:
         task = progress.add_task(label, total=total_s, **status_fields(None))
 
         def report(status: MissionStatus) -> None:
             progress.update(task, completed=status.t_s, **status_fields(status))
 
-        return fly(report)
+        return fly(report, stop), stop
+
+
+def _exit_if_interrupted(stop: StopRequest) -> None:
+    """After a run a signal stopped (its outputs written): say so, exit 128 + the signal."""
+    if stop.requested:
+        import signal
+
+        name = signal.Signals(stop.signum).name
+        console.print(f"slam-uav: interrupted by {name}; the outputs hold the run so far")
+        raise typer.Exit(stop.exit_code)
 
 
 def _mission_progress(disable: bool) -> Progress:
@@ -735,7 +761,7 @@ def main(argv: list[str] | None = None) -> int:
     if _print_help_directly(command, args):
         return 0
     try:
-        command.main(args=args, prog_name="slam-uav", standalone_mode=False)
+        code = command.main(args=args, prog_name="slam-uav", standalone_mode=False)
     except UserError as exc:
         message = " ".join(str(exc).splitlines())  # one line, whatever a name in it holds
         console.print(f"slam-uav: error: {message}", markup=False, highlight=False, soft_wrap=True)
@@ -752,12 +778,24 @@ def main(argv: list[str] | None = None) -> int:
         message = exc.format_message().replace("\n", " ")
         console.print(f"slam-uav: error: {message}", markup=False, highlight=False, soft_wrap=True)
         return 2
-    return 0
+    return code if isinstance(code, int) else 0  # a command's typer.Exit(code) comes back here
 
 
 def entry() -> None:
-    """Console-script entry point."""
-    sys.exit(main())
+    """Console-script entry point: exit with :func:`main`'s code; after a run that SIGINT or
+    SIGTERM stopped (130, 143) end by that signal, as Python does after an unhandled
+    KeyboardInterrupt, so that a shell loop around the command stops as well."""
+    code = main()
+    signum = {130: 2, 143: 15}.get(code)
+    if signum is not None:
+        import os
+        import signal
+
+        sys.stdout.flush()
+        sys.stderr.flush()
+        signal.signal(signum, signal.SIG_DFL)
+        os.kill(os.getpid(), signum)
+    sys.exit(code)
 
 
 if __name__ == "__main__":

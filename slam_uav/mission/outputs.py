@@ -13,6 +13,7 @@ from slam_uav.errors import UserError
 from slam_uav.io.atomic import atomic_write_text
 from slam_uav.io.map_server import write_map
 from slam_uav.io.tum import write_tum
+from slam_uav.mission.interrupt import StopRequest
 from slam_uav.mission.mission import Mission, MissionOutcome
 from slam_uav.mission.recording import ProgressCallback, yaw_quaternions
 from slam_uav.mission.team_mission import TeamMission
@@ -80,6 +81,7 @@ def run_mission(
     rrd_path: Path | None,
     progress: ProgressCallback | None = None,
     bag_path: Path | None = None,
+    stop: StopRequest | None = None,
 ) -> MissionOutcome:
     """Validate inputs, fly one mission, write its outputs into ``out_dir``; ``progress``
     receives a :class:`~slam_uav.mission.recording.MissionStatus` once per simulated second.
@@ -87,9 +89,12 @@ def run_mission(
     ``world`` is anything :func:`~slam_uav.world.world_source.resolve_world` accepts, or a
     spec ready to load (:func:`slam_uav.api.load_world`). ``bag_path`` (``*.mcap``): also
     record a ROS 2 bag (:mod:`slam_uav.mission.bag_hook`; renamed into place at the end, an
-    existing file replaced)."""
+    existing file replaced). ``stop`` (:func:`~slam_uav.mission.interrupt.stop_on_signals`):
+    once requested, the run ends after its current step with reason ``interrupted`` and its
+    outputs are written as for any other end."""
     spec = world if isinstance(world, WorldSpec) else resolve_world(world)
     mission = Mission(spec, nav, start, cfg, progress=progress)  # validates before any write
+    mission.termination.stop = stop
     bag = _bag_hook(bag_path)
     prepare_output_dir(out_dir)
     if rrd_path is not None:
@@ -123,11 +128,14 @@ def run_team_mission(
     out_dir: Path,
     rrd_path: Path | None = None,
     progress: ProgressCallback | None = None,
+    stop: StopRequest | None = None,
 ) -> MissionOutcome:
     """Validate inputs, fly one team mission (``starts``: one world start per vehicle), write
-    its outputs into ``out_dir`` (and its recording to ``rrd_path``)."""
+    its outputs into ``out_dir`` (and its recording to ``rrd_path``); ``stop`` as for
+    :func:`run_mission`."""
     spec = world if isinstance(world, WorldSpec) else resolve_world(world)
     mission = TeamMission(spec, nav, starts, cfg, progress=progress)  # validates first
+    mission.termination.stop = stop
     prepare_output_dir(out_dir)
     if rrd_path is not None:
         prepare_output_dir(rrd_path.parent)
