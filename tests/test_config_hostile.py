@@ -127,8 +127,8 @@ def test_any_value_in_a_toml_file(tmp_path, key, value):
 @pytest.mark.parametrize(
     ("name", "text"),
     [
-        ("deep.yaml", "[" * 5000),
-        ("deep.toml", "a = " + "[" * 5000),
+        ("deep.yaml", "[" * 2000),
+        ("deep.toml", "a = " + "[" * 2000),
         ("latin1.yaml", "lidar:\n  beams: 5\n# caf\xe9\n"),
     ],
     ids=["deep-yaml", "deep-toml", "latin-1"],

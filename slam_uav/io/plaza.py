@@ -170,6 +170,8 @@ def _read_mat(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def _mat_array(mat: dict, key: str, ncols: int, path: Path) -> np.ndarray:
     if key not in mat:
         raise UserError(f"{path}: variable {key} is missing")
+    if np.iscomplexobj(mat[key]):  # a cast would drop the imaginary part with a warning
+        raise UserError(f"{path}: variable {key} holds complex numbers")
     try:
         arr = np.asarray(mat[key], dtype=float)
     except (TypeError, ValueError):

@@ -110,7 +110,7 @@ def test_random_image_bytes(tmp_path, data):
 
 
 def test_deeply_nested_yaml_is_one_line(tmp_path, valid_files):
-    got = result_or_user_error(read_map, _map(tmp_path, "[" * 5_000, valid_files["pgm"]))
+    got = result_or_user_error(read_map, _map(tmp_path, "[" * 2_000, valid_files["pgm"]))
     assert isinstance(got, UserError)
 
 

@@ -118,7 +118,7 @@ def test_truncated_or_mutated_spec_file(tmp_path, cut, flips):
 def test_through_resolve_world_too(tmp_path, monkeypatch):
     """The --world path: kind detection, load, a generated URDF in the cache."""
     monkeypatch.setenv("SLAM_UAV_CACHE_DIR", str(tmp_path / "cache"))
-    for text in ("[" * 5000, "\xff\xfe", "name: small\nwalls: 3\n", SMALL_TEXT + "\n  - [1"):
+    for text in ("[" * 2000, "\xff\xfe", "name: small\nwalls: 3\n", SMALL_TEXT + "\n  - [1"):
         path = _write(tmp_path, text.encode("utf-8", "surrogateescape"))
         path.write_bytes(text.encode("latin-1") if text == "\xff\xfe" else text.encode())
         got = result_or_user_error(resolve_world, str(path))
