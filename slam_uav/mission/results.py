@@ -90,7 +90,8 @@ def map_results(
     sim_time_s: float,
 ) -> tuple[dict[str, Any] | None, float | None, bool]:
     """The ``slam`` block, the written map's coverage and the ``completed`` verdict (after the
-    estimator finished; the written map's coverage may add a last sample to the series)."""
+    estimator finished; the written map's coverage may add a last sample to the series);
+    an ``interrupted`` run is never completed."""
     est = vehicle.estimator
     slam, coverage = None, None
     completed = run.scripted and reason == "tour_complete"
@@ -106,7 +107,8 @@ def map_results(
         written = evaluation.written_map_coverage(sim_time_s, vehicle)
         if not run.scripted and written is not None:
             completed = written >= run.coverage_complete
-    return slam, coverage, completed
+    # a run the user stopped is not a completed mission, whatever its map covers (issue 18)
+    return slam, coverage, completed and reason != "interrupted"
 
 
 def exploration_results(

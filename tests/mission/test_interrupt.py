@@ -136,8 +136,7 @@ def test_a_signal_ends_the_run_with_its_outputs_written(tmp_path, sig):
     assert f"interrupted by {sig.name}" in err and "Traceback" not in err
     results = json.loads((out / "results.json").read_text())
     assert results["reason"] == INTERRUPTED and 0.0 < results["sim_time_s"] < 60.0
-    coverage = results["coverage"]  # None until the map is in the world frame
-    assert results["completed"] == (coverage is not None and coverage >= 0.95)  # its verdict
+    assert results["completed"] is False  # stopped by its user, whatever its map covers
     t, _, _ = read_tum(out / "trajectory_gt.tum")
     assert t[-1] == pytest.approx(results["sim_time_s"], abs=0.1)
     if results["slam"]["keyframes"]:  # the estimate and its map so far (3 s: always, unloaded)
