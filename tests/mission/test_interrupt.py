@@ -42,6 +42,7 @@ def test_the_first_signal_asks_the_second_aborts_and_handlers_come_back():
 
 def test_outside_the_main_thread_nothing_is_installed():
     seen = []
+    before = signal.getsignal(signal.SIGINT)  # SIG_IGN under nohup or a background job
 
     def body():
         with stop_on_signals() as stop:
@@ -50,7 +51,7 @@ def test_outside_the_main_thread_nothing_is_installed():
     worker = threading.Thread(target=body)
     worker.start()
     worker.join()
-    assert seen == [(False, signal.default_int_handler)]
+    assert seen == [(False, before)]
 
 
 def test_the_termination_rule_ends_an_interrupted_run_at_the_end_of_a_step():
