@@ -11,19 +11,10 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import BaseModel
+from user_errors import result_or_user_error
 
 from slam_uav.config import Config, load_config
 from slam_uav.errors import UserError
-
-
-def result_or_user_error(fn, *args):
-    """``fn(*args)``, or the UserError it raised (asserted to be one non-empty line)."""
-    try:
-        return fn(*args)
-    except UserError as exc:
-        text = str(exc)
-        assert text and "\n" not in text, repr(text)
-        return exc
 
 
 def _field_paths(model: type[BaseModel], prefix: str = "") -> list[str]:

@@ -24,7 +24,6 @@ from typing import Any
 
 import gymnasium
 import numpy as np
-from gymnasium import spaces
 
 from slam_uav.gym.agent import AgentSlot
 from slam_uav.gym.config import env_config
@@ -33,6 +32,7 @@ from slam_uav.gym.session import (
     COLLISION,
     ENDS_BY_TIME,
     advance,
+    agent_action_space,
     episode_seeds,
     mission_config,
     observation_builder,
@@ -55,10 +55,7 @@ class ExploreEnv(gymnasium.Env):
         self._worlds = EpisodeWorlds(self.settings)
         self._builder = observation_builder(self.settings)
         self.observation_space = self._builder.space()
-        if self.settings.action_type == "goal":
-            self.action_space = spaces.Discrete(self.settings.num_goals)
-        else:
-            self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        self.action_space = agent_action_space(self.settings)
         self._episode: Episode | None = None
         self._slot: AgentSlot | None = None
         self._renderer: TopDownRenderer | None = None

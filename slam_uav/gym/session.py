@@ -6,6 +6,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from gymnasium import spaces
 
 from slam_uav.config import Config, load_config
 from slam_uav.gym.agent import AgentSlot
@@ -38,6 +39,14 @@ def mission_config(cfg: ExploreEnvConfig, run_seed: int) -> Config:
             f"nav.gym_velocity.max_yaw_rate_rps={cfg.max_yaw_rate_rps}",
         ]
     return load_config(cfg.config, overrides)
+
+
+def agent_action_space(cfg: ExploreEnvConfig) -> spaces.Space:
+    """One agent's action space: Discrete(K) goal candidates, or the body-frame velocity
+    Box(-1, 1, (3,))."""
+    if cfg.action_type == "goal":
+        return spaces.Discrete(cfg.num_goals)
+    return spaces.Box(-1.0, 1.0, (3,), np.float32)
 
 
 def observation_builder(cfg: ExploreEnvConfig) -> ObservationBuilder:

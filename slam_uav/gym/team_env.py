@@ -32,6 +32,7 @@ from slam_uav.gym.render import TopDownRenderer
 from slam_uav.gym.session import (
     ENDS_BY_TIME,
     advance,
+    agent_action_space,
     episode_seeds,
     mission_config,
     observation_builder,
@@ -57,10 +58,7 @@ class ExploreParallelEnv(ParallelEnv):
         self._worlds = EpisodeWorlds(self.settings)
         self._builder = observation_builder(self.settings)
         obs_space = self._builder.space()
-        if self.settings.action_type == "goal":
-            act_space: spaces.Space = spaces.Discrete(self.settings.num_goals)
-        else:
-            act_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        act_space = agent_action_space(self.settings)
         self.observation_spaces = {a: obs_space for a in self.possible_agents}
         self.action_spaces = {a: act_space for a in self.possible_agents}
         self._rng, _ = seeding.np_random(None)

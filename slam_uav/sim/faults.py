@@ -62,10 +62,12 @@ class ActiveFault:
     """One configured event in flight: its window, its streams, its counters.
 
     ``message``: the StepOutput field it acts on (None: not a sensor fault); ``airframe``:
-    it disturbs the physics (:meth:`disturb`)."""
+    it disturbs the physics (:meth:`disturb`); ``per_vehicle_streams``: it draws from one
+    stream per vehicle (``streams``, spawned from its own)."""
 
     message: ClassVar[str | None] = None
     airframe: ClassVar[bool] = False
+    per_vehicle_streams: ClassVar[bool] = False
 
     def __init__(self, event: FaultEvent, rng: np.random.Generator, n_vehicles: int) -> None:
         self.event = event
@@ -77,6 +79,8 @@ class ActiveFault:
                 f"{n_vehicles}"
             )
         self.rng = rng
+        if self.per_vehicle_streams:
+            self.streams = rng.spawn(n_vehicles)
         self.fired = False
         self.applied = 0
 
@@ -143,14 +147,11 @@ class UwbMultipathBurst(ActiveFault):
     """Every range ``+ bias_m``; with ``outlier_probability`` an NLOS-like excess on top."""
 
     message = "uwb"
-
-    def __init__(self, event: UwbMultipathBurstFault, rng, n_vehicles) -> None:
-        super().__init__(event, rng, n_vehicles)
-        self.cfg = event
-        self.streams = rng.spawn(n_vehicles)
+    per_vehicle_streams = True
+    event: UwbMultipathBurstFault
 
     def apply(self, msg: UwbEpoch, vehicle: int) -> UwbEpoch:
-        cfg, rng, n = self.cfg, self.streams[vehicle], len(msg.ranges)
+        cfg, rng, n = self.event, self.streams[vehicle], len(msg.ranges)
         outlier = rng.random(n) < cfg.outlier_probability
         excess = rng.uniform(cfg.outlier_bias_min_m, cfg.outlier_bias_max_m, n)
         extra = cfg.bias_m + np.where(outlier, excess, 0.0)
@@ -175,14 +176,11 @@ class LidarDegraded(ActiveFault):
     """Beams dropped (``inf``) and spurious short returns, drawn per vehicle and scan."""
 
     message = "scan"
-
-    def __init__(self, event: LidarDegradedFault, rng, n_vehicles) -> None:
-        super().__init__(event, rng, n_vehicles)
-        self.cfg = event
-        self.streams = rng.spawn(n_vehicles)
+    per_vehicle_streams = True
+    event: LidarDegradedFault
 
     def apply(self, msg: LidarScan, vehicle: int) -> LidarScan:
-        cfg, rng = self.cfg, self.streams[vehicle]
+        cfg, rng = self.event, self.streams[vehicle]
         r = np.array(msg.ranges_m, dtype=float)
         n = r.size
         drop = rng.random(n) < cfg.drop_fraction

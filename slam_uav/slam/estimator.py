@@ -46,6 +46,7 @@ from slam_uav.slam.alignment import (
     INIT_MAX_DISTANCE_M,
     WorldAlignment,
     fit_sigmas,
+    horizontal_sigma,
     prior_sigmas,
 )
 from slam_uav.slam.factor_graph import PoseGraph
@@ -397,11 +398,10 @@ class Estimator:
         scan = self._last_scan
         returns = float(np.isfinite(scan.ranges_m).mean()) if scan is not None else 0.0
         recent = innovations[-nis_window:]
-        nis = nis_of(np.array(recent), self.cfg.slam.graph.range_sigma_m) if recent else None
-        cov = self.estimate().covariance[:2, :2]
-        std = (
-            math.sqrt(float(np.linalg.eigvalsh(cov).max())) if np.isfinite(cov).all() else math.nan
-        )
+        sigma_m = self.cfg.slam.graph.range_sigma_m
+        nis = nis_of(np.array(recent), sigma_m) if len(recent) >= 3 else None
+        cov = self.estimate().covariance
+        std = horizontal_sigma(cov) if np.isfinite(cov).all() else math.nan
         return HealthInputs(
             t=t,
             last_imu_t=self._last_imu_t,
@@ -409,7 +409,7 @@ class Estimator:
             last_altitude_t=self._last_altitude_t,
             last_range_t=self._last_range_t,
             return_fraction=returns,
-            uwb_nis=nis if len(recent) >= min(3, nis_window) else None,
+            uwb_nis=nis,
             position_std_m=std,
             aligned=self.initialised,
         )

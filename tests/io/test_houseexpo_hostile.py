@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from user_errors import result_or_user_error
 
 from slam_uav.errors import UserError
 from slam_uav.io.houseexpo import read_contour
@@ -27,16 +28,6 @@ json_values = st.recursive(
     lambda inner: st.lists(inner, max_size=5) | st.dictionaries(st.text(max_size=5), inner),
     max_leaves=20,
 )
-
-
-def result_or_user_error(fn, *args):
-    """``fn(*args)``, or the UserError it raised (asserted to be one non-empty line)."""
-    try:
-        return fn(*args)
-    except UserError as exc:
-        text = str(exc)
-        assert text and "\n" not in text, repr(text)
-        return exc
 
 
 def _write(tmp_path: Path, data: bytes, name: str = "plan.json") -> Path:

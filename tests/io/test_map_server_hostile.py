@@ -14,6 +14,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from PIL import Image
+from user_errors import result_or_user_error
 
 from slam_uav.errors import UserError
 from slam_uav.io.map_server import read_map, write_map
@@ -21,16 +22,6 @@ from slam_uav.limits import MAX_IMAGE_PIXELS
 from slam_uav.world.map_world import import_map_server
 
 GOOD_YAML = "image: map.pgm\nresolution: 0.1\norigin: [-1.0, -2.0, 0.0]\n"
-
-
-def result_or_user_error(fn, *args):
-    """``fn(*args)``, or the UserError it raised (asserted to be one non-empty line)."""
-    try:
-        return fn(*args)
-    except UserError as exc:
-        text = str(exc)
-        assert text and "\n" not in text, repr(text)
-        return exc
 
 
 def _room(n: int = 40) -> np.ndarray:

@@ -11,6 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.io import savemat
+from user_errors import result_or_user_error
 
 from slam_uav.config import ReplayConfig
 from slam_uav.errors import UserError
@@ -18,16 +19,6 @@ from slam_uav.io.plaza import plaza_paths, read_plaza
 from slam_uav.mission.replay import run_plaza_replay
 
 BEACONS = {0: (10.0, 0.0), 1: (0.0, 12.0), 5: (-9.0, 1.0), 6: (1.0, -11.0)}
-
-
-def result_or_user_error(fn, *args, **kwargs):
-    """``fn(*args)``, or the UserError it raised (asserted to be one non-empty line)."""
-    try:
-        return fn(*args, **kwargs)
-    except UserError as exc:
-        text = str(exc)
-        assert text and "\n" not in text, repr(text)
-        return exc
 
 
 def _loop_dataset(steps: int = 240) -> dict[str, np.ndarray]:

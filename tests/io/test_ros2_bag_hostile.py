@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from user_errors import result_or_user_error
 
 from slam_uav.errors import UserError
 from slam_uav.io.ros2_bag import BagSensors, Ros2BagWriter
@@ -30,16 +31,6 @@ SENSORS = BagSensors(
     sonar_range_m=(0.03, 4.0),
     uwb_max_range_m=40.0,
 )
-
-
-def result_or_user_error(fn, *args):
-    """``fn(*args)``, or the UserError it raised (asserted to be one non-empty line)."""
-    try:
-        return fn(*args)
-    except UserError as exc:
-        text = str(exc)
-        assert text and "\n" not in text, repr(text)
-        return exc
 
 
 def _scan(t: float) -> LidarScan:

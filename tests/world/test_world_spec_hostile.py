@@ -11,6 +11,7 @@ import pytest
 import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from user_errors import result_or_user_error
 
 from slam_uav.errors import UserError
 from slam_uav.world.truth_map import free_area_m2, truth_raster
@@ -20,16 +21,6 @@ from slam_uav.world.world_urdf import world_urdf_files
 
 SMALL_TEXT = (worlds_dir() / "small.yaml").read_text()
 SMALL = yaml.safe_load(SMALL_TEXT)
-
-
-def result_or_user_error(fn, *args):
-    """``fn(*args)``, or the UserError it raised (asserted to be one non-empty line)."""
-    try:
-        return fn(*args)
-    except UserError as exc:
-        text = str(exc)
-        assert text and "\n" not in text, repr(text)
-        return exc
 
 
 def _use(spec) -> None:
