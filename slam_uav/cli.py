@@ -530,6 +530,12 @@ JobsOption = Annotated[int, typer.Option(help="worker processes / Ray CPUs [core
 SetEveryRunOption = Annotated[
     list[str] | None, typer.Option("--set", help="config override for every run: key=value")
 ]
+FaultEveryRunOption = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--fault", help="inject a fault in every run, KIND@T[:ARGS] (repeatable; as for run)"
+    ),
+]
 ExecutorOption = Annotated[str, typer.Option(help=EXECUTOR_HELP)]
 AddressOption = Annotated[str | None, typer.Option(help="Ray cluster address (HOST:PORT or auto)")]
 RetryFailedOption = Annotated[bool, typer.Option("--retry-failed", help="rerun failed runs")]
@@ -631,6 +637,7 @@ def bench_nav_cmd(
     jobs: JobsOption = 0,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("runs/bench-nav"),
     set_: SetEveryRunOption = None,
+    fault: FaultEveryRunOption = None,
     executor: ExecutorOption = "local",
     address: AddressOption = None,
     retry_failed: RetryFailedOption = False,
@@ -639,7 +646,8 @@ def bench_nav_cmd(
     from slam_uav.bench.plans import nav_specs
     from slam_uav.bench.report import nav_report
 
-    specs = nav_specs(worlds, navs, starts, seeds, tuple(set_ or []), out, vehicles)
+    faults = tuple(fault or [])
+    specs = nav_specs(worlds, navs, starts, seeds, tuple(set_ or []), out, vehicles, faults)
     runs = _stored_sweep(specs, out, jobs, executor, address, retry_failed, "bench nav")
     out_console.print(nav_report(runs, out))
     out_console.print(f"wrote {out}/results.csv, results.parquet, table.md and per-world figures")

@@ -459,6 +459,14 @@ class SlamConfig(Section):
     grid_every_n_scans: int = Field(
         4, ge=1, le=1000, description="integrate every n-th scan (keyframe scans always)"
     )
+    blackout_aid_after_s: float = Field(
+        0.15,
+        ge=0.0,
+        le=60.0,
+        description="no scan for this long (s; 6 scan periods at 40 Hz, the health monitor's "
+        "lidar_stale_s): UWB fixes correct the motion filter directly (slam/uwb_aid.py; "
+        "0: never)",
+    )
 
 
 class SafetyConfig(Section):

@@ -44,10 +44,10 @@ def parse_starts(text: str) -> list[int]:
     return out
 
 
-def _check_overrides(overrides: tuple[str, ...]) -> None:
+def _check_overrides(overrides: tuple[str, ...], faults: tuple[str, ...] = ()) -> None:
     from slam_uav.config import load_config
 
-    load_config(None, list(overrides))  # validate before spawning anything
+    load_config(None, list(overrides), list(faults))  # validate before spawning anything
 
 
 def _worlds_in(entries: list, out: Path) -> list[str]:
@@ -116,9 +116,11 @@ def nav_specs(
     overrides: tuple[str, ...],
     out: Path,
     vehicles: str = "1",
+    faults: tuple[str, ...] = (),
 ) -> list[RunSpec]:
     """Every (world, algorithm, start, seed, team size) mission of ``bench nav``; a team of
-    N flies from the start and the N - 1 starts farthest from it."""
+    N flies from the start and the N - 1 starts farthest from it; every run with
+    ``faults``."""
     from slam_uav.world.world_source import parse_world_list, resolve_world
 
     entries = parse_world_list(worlds)
@@ -129,11 +131,11 @@ def nav_specs(
     seed_list = parse_ints(seeds, "--seeds")
     team_sizes = parse_ints(vehicles, "--vehicles")
     _check_team_sizes(named, team_sizes)
-    _check_overrides(overrides)
+    _check_overrides(overrides, faults)
     if not (entries and nav_list and start_list and seed_list):
         raise UserError("nothing to run: worlds, algorithms, starts and seeds must be non-empty")
     return [
-        RunSpec.nav(w, n, st, sd, overrides, v)
+        RunSpec.nav(w, n, st, sd, overrides, v, faults)
         for w in _worlds_in(entries, out)
         for n in nav_list
         for v in team_sizes

@@ -20,9 +20,8 @@ PATH_RATE_HZ = 4.0
 
 
 def _config(spec: RunSpec):
-    from slam_uav.config import load_config
 
-    return load_config(None, spec.config_overrides())
+    return spec.config()
 
 
 def run_nav(spec: RunSpec) -> dict[str, Any]:

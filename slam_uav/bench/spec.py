@@ -31,14 +31,16 @@ class RunSpec:
     overrides: tuple[str, ...] = field(default_factory=tuple)
     #: quadrotors flying together (a team: ``start`` and the starts farthest from it)
     vehicles: int = 1
+    #: injected faults, ``--fault`` strings (:func:`~slam_uav.config.parse_fault`)
+    faults: tuple[str, ...] = field(default_factory=tuple)
 
     @staticmethod
     def nav(
-        world: str, nav: str, start: int, seed: int, overrides=(), vehicles: int = 1
+        world: str, nav: str, start: int, seed: int, overrides=(), vehicles: int = 1, faults=()
     ) -> RunSpec:
         """A mission of planner ``nav`` from start ``start`` (a team of ``vehicles`` from
-        :func:`~slam_uav.mission.team_mission.spread_starts` of it)."""
-        return RunSpec("nav", world, nav, start, seed, tuple(overrides), vehicles)
+        :func:`~slam_uav.mission.team_mission.spread_starts` of it), with ``faults``."""
+        return RunSpec("nav", world, nav, start, seed, tuple(overrides), vehicles, tuple(faults))
 
     @staticmethod
     def slam(world: str, variant: str, seed: int, overrides=()) -> RunSpec:
@@ -52,6 +54,12 @@ class RunSpec:
 
         extra = VARIANTS[self.algorithm] if self.kind == "slam" else []
         return [*self.overrides, f"seed={self.seed}", *extra]
+
+    def config(self):
+        """The run's :class:`~slam_uav.config.Config`: defaults, overrides, faults."""
+        from slam_uav.config import load_config
+
+        return load_config(None, self.config_overrides(), self.faults)
 
     def case(self) -> dict[str, Any]:
         """The run as its results name it (``"case"`` in runs.json and the rows' first
@@ -70,6 +78,10 @@ class RunSpec:
         d["overrides"] = list(self.overrides)
         if self.vehicles == 1:  # the key of every single-vehicle run stays what it was
             del d["vehicles"]
+        if self.faults:
+            d["faults"] = list(self.faults)
+        else:  # and that of every run without faults
+            del d["faults"]
         return d
 
     @staticmethod
@@ -77,5 +89,5 @@ class RunSpec:
         """The spec of :meth:`as_dict`'s output."""
         return RunSpec(
             d["kind"], d["world"], d["algorithm"], int(d["start"]), int(d["seed"]),
-            tuple(d.get("overrides", ())), int(d.get("vehicles", 1)),
+            tuple(d.get("overrides", ())), int(d.get("vehicles", 1)), tuple(d.get("faults", ())),
         )  # fmt: skip

@@ -31,10 +31,9 @@ EXECUTORS = ("local", "ray")
 
 def resolved_inputs(spec: RunSpec) -> tuple[dict[str, Any], dict[str, Any]]:
     """The fully resolved config and the world's content of ``spec`` (JSON-able dicts)."""
-    from slam_uav.config import load_config
     from slam_uav.world.world_source import resolve_world
 
-    cfg = load_config(None, spec.config_overrides())
+    cfg = spec.config()
     world = resolve_world(spec.world)
     return cfg.model_dump(mode="json"), world.model_dump(mode="json")
 

@@ -48,3 +48,17 @@ def path_length_m(xyz: np.ndarray, planar: bool = True) -> float:
         return 0.0
     d = np.diff(pts[:, :2] if planar else pts, axis=0)
     return float(np.sqrt((d * d).sum(axis=1)).sum())
+
+
+def max_displacement_m(log: TrajectoryLog, t0_s: float, t1_s: float | None) -> float | None:
+    """Farthest horizontal distance (m) of the logged positions on ``t0_s <= t <= t1_s`` from
+    the position at ``t0_s`` (the first sample at or after it); None without an end or
+    without samples in the window."""
+    if t1_s is None:
+        return None
+    t = log.t
+    inside = (t >= t0_s) & (t <= t1_s)
+    if not inside.any():
+        return None
+    xy = log.xyz[inside, :2]
+    return float(np.hypot(*(xy - xy[0]).T).max())

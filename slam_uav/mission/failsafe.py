@@ -2,14 +2,19 @@
 
 * ``degraded``: the planner flies on, its horizontal speed scaled by
   ``health.degraded_speed_scale``;
-* ``lost``: the planner is not asked (never fly on a lost estimate): the vehicle holds its
-  position on what is left (zero velocity on the estimator's motion filter: IMU + UWB or
-  IMU + odometry, through the safety layer), and recovers when the monitor says so;
+* ``lost``: the planner is not asked (never fly on a lost estimate): the vehicle holds the
+  position where it was lost on what is left (a proportional pull back to it on the
+  estimator's motion filter: IMU + UWB fixes through a LIDAR blackout, IMU + odometry
+  otherwise; through the safety layer), and recovers when the monitor says so;
 * lost for ``health.land_after_lost_s``: it lands where it is and the run ends with
   ``reason: "failsafe_land"`` once the altitude is below ``health.landed_altitude_m``.
 """
 
 from __future__ import annotations
+
+import math
+
+import numpy as np
 
 from slam_uav.config import HealthConfig
 from slam_uav.slam.health import HealthMonitor
@@ -17,6 +22,11 @@ from slam_uav.types import VelocityCommand
 
 LAND_TARGET_ALTITUDE_M = 0.0
 """The landing setpoint: the floor (the controller's vertical speed limit sets the descent)."""
+HOLD_GAIN_PER_S = 1.0
+"""Speed toward the hold point per metre away from it, 1/s (a 1 s time constant: slower
+than the motion filter's UWB corrections settle, so their noise is not flown)."""
+HOLD_MAX_SPEED_MPS = 0.3
+"""The hold's speed limit, m/s."""
 
 
 class Failsafe:
@@ -27,6 +37,7 @@ class Failsafe:
         self.monitor = HealthMonitor(cfg)
         self.landing = False
         self._lost_since: float | None = None
+        self._hold_xy: np.ndarray | None = None  # where this hold began, map frame, m
         self.holds = 0  # times the vehicle started holding
 
     def lost(self, t: float) -> bool:
@@ -36,15 +47,24 @@ class Failsafe:
             return self.landing
         if self._lost_since is None:
             self._lost_since = t
+            self._hold_xy = None
             self.holds += 1
         if t - self._lost_since >= self.cfg.land_after_lost_s:
             self.landing = True
         return True
 
-    def hold(self, altitude_m: float) -> VelocityCommand:
-        """Hold here (or descend, once landing), map frame."""
+    def hold(self, altitude_m: float, xy_m: np.ndarray) -> VelocityCommand:
+        """Fly back to where the hold began (or descend there, once landing), map frame;
+        ``xy_m`` is the flight estimate's position now, m."""
+        here = np.asarray(xy_m, dtype=float)
+        if self._hold_xy is None:
+            self._hold_xy = here.copy()
+        vx, vy = HOLD_GAIN_PER_S * (self._hold_xy - here)
+        speed = math.hypot(vx, vy)
+        if speed > HOLD_MAX_SPEED_MPS:
+            vx, vy = vx * HOLD_MAX_SPEED_MPS / speed, vy * HOLD_MAX_SPEED_MPS / speed
         target = LAND_TARGET_ALTITUDE_M if self.landing else altitude_m
-        return VelocityCommand(0.0, 0.0, target, 0.0, "world")
+        return VelocityCommand(float(vx), float(vy), target, 0.0, "world")
 
     def scale(self, cmd):
         """The planner's command, slowed while degraded."""

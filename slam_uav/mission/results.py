@@ -10,7 +10,7 @@ from slam_uav import __version__
 from slam_uav.errors import UserError
 from slam_uav.eval.exploration import exploration_metrics
 from slam_uav.eval.slam_metrics import slam_block
-from slam_uav.eval.trajectory import path_length_m
+from slam_uav.eval.trajectory import TrajectoryLog, max_displacement_m, path_length_m
 from slam_uav.mission.evaluation import VehicleEvaluation
 from slam_uav.mission.vehicle import Vehicle
 from slam_uav.nav import registry
@@ -76,7 +76,7 @@ def build_results(
         "health": health_results(vehicle),
         **flight_results(vehicle),
         "collision_events": collision_events(evaluation),
-        **fault_results(vehicle.sim),
+        **fault_results(vehicle.sim, evaluation.trajectory),
         "version": __version__,
         "commit": git_commit(),
     }
@@ -137,10 +137,20 @@ def collision_events(evaluation: VehicleEvaluation) -> list[dict[str, Any]]:
     return [{"t": round(te, 4), "link": name} for te, name in evaluation.collisions.events]
 
 
-def fault_results(sim: Simulator) -> dict[str, Any]:
+def fault_results(sim: Simulator, truth: TrajectoryLog | None = None) -> dict[str, Any]:
     """``faults``: the configured faults (kind, ``t`` and ``t_end`` in sim s, the kind's
-    arguments, ``fired``, ``applied``; :mod:`slam_uav.sim.faults`); no key in a clean run."""
-    return {} if sim.faults is None else {"faults": sim.faults.records()}
+    arguments, ``fired``, ``applied``; :mod:`slam_uav.sim.faults`); no key in a clean run.
+    With the vehicle's true trajectory ``truth`` (evaluation only) each also says how far the
+    vehicle went from where it was when the fault began, while it lasted:
+    ``max_displacement_m`` (None for a fault without an end)."""
+    if sim.faults is None:
+        return {}
+    records = sim.faults.records()
+    if truth is not None:
+        for rec in records:
+            moved = max_displacement_m(truth, rec["t"], rec["t_end"])
+            rec["max_displacement_m"] = None if moved is None else round(moved, 4)
+    return {"faults": records}
 
 
 def flight_results(vehicle: Vehicle) -> dict[str, Any]:

@@ -113,7 +113,8 @@ class Vehicle:
             inp = self.team(inp)
         fs = self.failsafe
         if fs is not None and self._check_health(out.t, fs):
-            cmd = fs.hold(self.cruise_altitude_m)  # lost: never fly on the estimate
+            # lost: never fly on the estimate; hold on the motion filter (IMU + UWB/odometry)
+            cmd = fs.hold(self.cruise_altitude_m, self.estimator.flight_estimate().xy_m)
         else:
             cmd = self.planner.step(inp)
             cmd = cmd if fs is None else fs.scale(cmd)

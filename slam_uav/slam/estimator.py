@@ -66,6 +66,7 @@ from slam_uav.slam.outputs import (
 )
 from slam_uav.slam.pose_uncertainty import PoseUncertainty
 from slam_uav.slam.range_association import RangeAssociation, RangeFactor
+from slam_uav.slam.uwb_aid import UwbBlackoutAid
 from slam_uav.slam.uwb_fixes import TrilaterationFixes
 from slam_uav.types import Altitude, ImuSample, LidarScan, Pose2, PoseEstimate, UwbEpoch
 
@@ -119,6 +120,7 @@ class Estimator:
         self._front = FrontEnd(cfg, lidar_offset_body_m, sonar_offset_body_m, tag)
         self._ranges = RangeAssociation(s, self.anchors, tag)
         self._fixes = TrilaterationFixes(self.anchors)
+        self._aid = UwbBlackoutAid(self.anchors, tag, s.graph.range_sigma_m, s.range_gate_sigmas)
         self._alignment = WorldAlignment(s, self.anchors, tag)
         window = s.graph.relinearize_window_keyframes
         self._graph = PoseGraph(s.graph, self.anchors, relinearize_window=window or None)
@@ -159,8 +161,27 @@ class Estimator:
         track = self._front.track
         if len(track) and epoch.t > track.times_s[-1]:
             self._uwb_waiting.append(waiting)  # for the scan of its time
+            self._aid_blackout(waiting)
             return
         self._take_uwb(waiting)
+
+    def _aid_blackout(self, w: _WaitingEpoch) -> None:
+        """No scan for ``blackout_aid_after_s``: the epoch's fix corrects the motion filter
+        (:mod:`slam_uav.slam.uwb_aid`); the ranges still wait for the graph."""
+        after = self.cfg.slam.blackout_aid_after_s
+        scan, last_odom = self._last_scan, self._front.last_odom
+        if not (after > 0 and self.initialised and scan is not None and last_odom is not None):
+            return
+        if w.epoch.t - scan.t < after:
+            return
+        flight = self.flight_estimate()
+        body = np.array([flight.xy_m[0], flight.xy_m[1], flight.yaw_rad])
+        fix = self._aid.fix(w.epoch, w.tag_height_m, body, self._front.motion_sigma_m, self.grid)
+        if fix is None:
+            return
+        odom_from_map = se2.compose(last_odom, se2.inverse(self.current_pose()))
+        xy_odom = se2.transform_points(odom_from_map, fix.xy_m[None, :])[0]
+        self._front.aid_position(xy_odom, fix.sigma_m)
 
     def _take_uwb(self, w: _WaitingEpoch) -> None:
         odom = self._front.track.at(w.epoch.t) if len(self._front.track) else None

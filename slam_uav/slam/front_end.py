@@ -218,6 +218,21 @@ class FrontEnd:
             self._motion.predict(self._accel_odom(later.yaw, later.level_xy), later.dt)
             later.motion = self._motion.state()
 
+    def aid_position(self, xy_odom_m: np.ndarray, sigma_m: float) -> None:
+        """Correct the motion filter with a position from another source (odometry frame,
+        m, isotropic 1-sigma ``sigma_m``): a UWB fix while no scans come. The newest IMU
+        snapshot takes the corrected state, so a late scan of a later time keeps it."""
+        if not self._motion.initialised:
+            return
+        self._motion.update(xy_odom_m, sigma_m)
+        if self._snapshots:
+            self._snapshots[-1].motion = self._motion.state()
+
+    @property
+    def motion_sigma_m(self) -> float:
+        """The motion filter's position 1-sigma per axis, m."""
+        return self._motion.position_sigma_m
+
     def _predicted_sensor_delta(self, motion_xy: np.ndarray, yaw: float) -> np.ndarray | None:
         """The level sensor frame's motion since the last scan as the IMU-driven motion filter
         (its position ``motion_xy`` and the gyro's ``yaw`` at the new scan's time) predicts it

@@ -58,6 +58,11 @@ class PlanarMotionFilter:
         """Filtered velocity (vx, vy), odometry frame, m/s."""
         return self._x[:, 1].copy()
 
+    @property
+    def position_sigma_m(self) -> float:
+        """1-sigma of the filtered position per axis, m."""
+        return math.sqrt(max(float(self._p[0, 0]), 0.0))
+
     def state(self) -> MotionState:
         """A copy of the filter's state, for :meth:`restore`."""
         return MotionState(self._x.copy(), self._p.copy(), self.initialised)
@@ -84,17 +89,19 @@ class PlanarMotionFilter:
         n01 = p01 + dt * p11 + q * 0.5 * dt2 * dt
         self._p = np.array([[n00, n01], [n01, p11 + q * dt2]])
 
-    def update(self, position_xy_m: np.ndarray) -> None:
-        """Correct with an odometry position (x, y), odometry frame, m."""
+    def update(self, position_xy_m: np.ndarray, sigma_m: float | None = None) -> None:
+        """Correct with a position (x, y), odometry frame, m: the scan odometry's (noise
+        ``position_sigma_m``) or another source's with its own isotropic ``sigma_m``."""
         z = np.asarray(position_xy_m, dtype=float)
+        r = self._r if sigma_m is None else sigma_m**2
         if not self.initialised:
             self._x[:, 0] = z
             self._x[:, 1] = 0.0
-            self._p = np.diag([self._r, 1.0])
+            self._p = np.diag([r, 1.0])
             self.initialised = True
             return
         p = self._p
-        s = p[0, 0] + self._r
+        s = p[0, 0] + r
         k = p[:, 0] / s  # gain (2,) for position and velocity
         innovation = z - self._x[:, 0]
         self._x += np.outer(innovation, k)

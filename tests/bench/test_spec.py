@@ -84,3 +84,15 @@ def test_the_speedup_table_divides_by_the_same_start():
     table = speedup_markdown(rows)
     assert "| w | target | 2 | 2 | 2 | 0 | 70.0 ± 14.1 (2/2) | 0.50 [0.40, 0.60] |" in table
     assert speedup_markdown([row(1, 0, 100.0)]) == ""
+
+
+def test_a_run_with_faults_keeps_them_in_its_key_and_config_and_one_without_keeps_its_old_key():
+    clean = RunSpec.nav("small", "target", 2, 0)
+    assert "faults" not in clean.as_dict()  # every stored run without faults keeps its key
+    faulty = RunSpec.nav("small", "target", 2, 0, faults=("lidar_blackout@40:3",))
+    d = faulty.as_dict()
+    assert d["faults"] == ["lidar_blackout@40:3"] and d != clean.as_dict()
+    assert RunSpec.from_dict(d) == faulty
+    events = faulty.config().faults
+    assert [(e.kind, e.t_s) for e in events] == [("lidar_blackout", 40.0)]
+    assert clean.config().faults == []
