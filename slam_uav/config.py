@@ -467,6 +467,23 @@ class SlamConfig(Section):
         "lidar_stale_s): UWB fixes correct the motion filter directly (slam/uwb_aid.py; "
         "0: never)",
     )
+    blackout_accel_sigma_mps2: float = Field(
+        1.0,
+        gt=0.0,
+        le=100.0,
+        description="the motion filter's acceleration noise while no scans come (m/s^2): "
+        "a multirotor's accelerometer reads thrust, so a levelling error of the attitude "
+        "filter hides the acceleration it causes (1.6 deg measured on map2: 0.27 m/s^2 "
+        "unseen); this lets the UWB fixes correct the dead reckoning",
+    )
+    drag_velocity_sigma_mps: float = Field(
+        0.5,
+        gt=0.0,
+        le=100.0,
+        description="1-sigma of one IMU sample's rotor-drag velocity (slam/drag_velocity.py), "
+        "m/s, used while no scans come: the accelerometer's noise (0.05 m/s^2) times "
+        "m / c (~5 s) is 0.25 m/s; doubled for unmodelled rotor and wind effects",
+    )
 
 
 class SafetyConfig(Section):

@@ -3,9 +3,10 @@
 * ``degraded``: the planner flies on, its horizontal speed scaled by
   ``health.degraded_speed_scale``;
 * ``lost``: the planner is not asked (never fly on a lost estimate): the vehicle holds the
-  position where it was lost on what is left (a proportional pull back to it on the
-  estimator's motion filter: IMU + UWB fixes through a LIDAR blackout, IMU + odometry
-  otherwise; through the safety layer), and recovers when the monitor says so;
+  position of its last scan (where the estimate was last whole) on what is left, a
+  proportional pull back to it on the estimator's motion filter (IMU + UWB fixes through a
+  LIDAR blackout, IMU + odometry otherwise; through the safety layer), and recovers when
+  the monitor says so;
 * lost for ``health.land_after_lost_s``: it lands where it is and the run ends with
   ``reason: "failsafe_land"`` once the altitude is below ``health.landed_altitude_m``.
 """
@@ -53,12 +54,13 @@ class Failsafe:
             self.landing = True
         return True
 
-    def hold(self, altitude_m: float, xy_m: np.ndarray) -> VelocityCommand:
-        """Fly back to where the hold began (or descend there, once landing), map frame;
-        ``xy_m`` is the flight estimate's position now, m."""
+    def hold(self, altitude_m: float, anchor_xy_m: np.ndarray, xy_m: np.ndarray) -> VelocityCommand:
+        """Fly to the hold point (or descend there, once landing), map frame, m: the
+        ``anchor_xy_m`` given when the hold began (the last scan's pose: where the estimate
+        was last whole); ``xy_m`` is the flight estimate's position now."""
         here = np.asarray(xy_m, dtype=float)
         if self._hold_xy is None:
-            self._hold_xy = here.copy()
+            self._hold_xy = np.asarray(anchor_xy_m, dtype=float).copy()
         vx, vy = HOLD_GAIN_PER_S * (self._hold_xy - here)
         speed = math.hypot(vx, vy)
         if speed > HOLD_MAX_SPEED_MPS:

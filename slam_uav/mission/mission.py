@@ -239,8 +239,14 @@ class Mission:
         """The live estimator, given what the vehicle knows: anchor positions and its mounts."""
         anchors = {a.id: np.asarray(a.position, dtype=float) for a in self.spec.anchors}
         quad = sim.quad
+        drag = np.asarray(self.cfg.quadrotor.linear_drag_n_per_mps[:2]) / quad.params.mass_kg
         return Estimator(
-            self.cfg, anchors, quad.lidar_offset_m, quad.sonar_offset_m, quad.uwb_tag_offset_m
+            self.cfg,
+            anchors,
+            quad.lidar_offset_m,
+            quad.sonar_offset_m,
+            quad.uwb_tag_offset_m,
+            drag_per_mass_per_s=drag,
         )
 
     def _identity(self) -> RunIdentity:

@@ -114,7 +114,9 @@ class Vehicle:
         fs = self.failsafe
         if fs is not None and self._check_health(out.t, fs):
             # lost: never fly on the estimate; hold on the motion filter (IMU + UWB/odometry)
-            cmd = fs.hold(self.cruise_altitude_m, self.estimator.flight_estimate().xy_m)
+            est = self.estimator
+            here = est.flight_estimate().xy_m
+            cmd = fs.hold(self.cruise_altitude_m, (inp.pose.x, inp.pose.y), here)
         else:
             cmd = self.planner.step(inp)
             cmd = cmd if fs is None else fs.scale(cmd)

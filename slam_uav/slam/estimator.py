@@ -97,7 +97,9 @@ class Estimator:
     """Fuses KISS-ICP odometry and UWB ranges in GTSAM iSAM2; keeps the occupancy grid.
 
     Offsets are the sensors' mounts in the body frame, m; ``anchors`` id -> (3,) world
-    position, m."""
+    position, m; ``drag_per_mass_per_s`` (2,): the airframe's linear drag over its mass
+    along body x, y (1/s, a calibration), for the rotor-drag velocity through a LIDAR
+    blackout (None: not used)."""
 
     def __init__(
         self,
@@ -108,6 +110,7 @@ class Estimator:
         tag_offset_body_m: np.ndarray,
         use_uwb: bool = True,
         use_loop_closure: bool | None = None,
+        drag_per_mass_per_s: np.ndarray | None = None,
     ) -> None:
         self.cfg = cfg
         s = cfg.slam
@@ -118,6 +121,8 @@ class Estimator:
             s.loop_closure.enabled if use_loop_closure is None else use_loop_closure
         )
         self._front = FrontEnd(cfg, lidar_offset_body_m, sonar_offset_body_m, tag)
+        if drag_per_mass_per_s is not None:
+            self._front.drag_per_mass_per_s = np.asarray(drag_per_mass_per_s, dtype=float)[:2]
         self._ranges = RangeAssociation(s, self.anchors, tag)
         self._fixes = TrilaterationFixes(self.anchors)
         self._aid = UwbBlackoutAid(self.anchors, tag, s.graph.range_sigma_m, s.range_gate_sigmas)

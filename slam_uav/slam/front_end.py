@@ -29,6 +29,7 @@ import numpy as np
 from slam_uav.config import Config
 from slam_uav.slam import se2
 from slam_uav.slam.attitude import AttitudeFilter
+from slam_uav.slam.drag_velocity import drag_velocity_level
 from slam_uav.slam.motion_filter import MotionState, PlanarMotionFilter, rotate_xy
 from slam_uav.slam.odometry import KeyframeSelector, ScanOdometry
 from slam_uav.slam.outputs import FlightEstimate
@@ -118,6 +119,11 @@ class FrontEnd:
         self._odometry = ScanOdometry(cfg.slam.odometry)
         self._selector = KeyframeSelector(cfg.slam.keyframes)
         self._motion = PlanarMotionFilter()
+        self._blackout_after_s = cfg.slam.blackout_aid_after_s
+        self._blackout_accel_sigma = cfg.slam.blackout_accel_sigma_mps2
+        self._drag_sigma = cfg.slam.drag_velocity_sigma_mps
+        #: linear drag over mass along body x, y (1/s); None: no drag-velocity aid
+        self.drag_per_mass_per_s: np.ndarray | None = None
         self.height_m = math.nan  # body centre above the floor, from the sonar
         self.track = PoseTrack()  # every scan's body pose, odometry frame
         self.keyframes: dict[int, KeyframeRecord] = {}
@@ -138,10 +144,26 @@ class FrontEnd:
         yaw = self._attitude.yaw()
         level_xy = (rot @ np.asarray(imu.specific_force_mps2))[:2]
         if self.last_odom is not None:
-            self._motion.predict(self._accel_odom(yaw, level_xy), dt)
+            blackout = self._in_blackout(imu.t)
+            sigma = self._blackout_accel_sigma if blackout else None
+            self._motion.predict(self._accel_odom(yaw, level_xy), dt, sigma)
+            if blackout and self.drag_per_mass_per_s is not None:
+                self._drag_update(imu, rot, yaw)
         self._snapshots.append(
             _ImuSnapshot(imu.t, rot, yaw, self.height_m, level_xy, dt, self._motion.state())
         )
+
+    def _in_blackout(self, t: float) -> bool:
+        """No scan came for ``slam.blackout_aid_after_s`` before ``t`` (after the first)."""
+        after = self._blackout_after_s
+        return after > 0 and len(self.track) > 0 and t - self.track.times_s[-1] >= after
+
+    def _drag_update(self, imu: ImuSample, rot: np.ndarray, yaw: float) -> None:
+        """The rotor-drag velocity of this IMU sample into the motion filter
+        (:mod:`slam_uav.slam.drag_velocity`), turned into the odometry frame."""
+        assert self.drag_per_mass_per_s is not None
+        level = drag_velocity_level(imu.specific_force_mps2, rot, self.drag_per_mass_per_s)
+        self._motion.update_velocity(self._accel_odom(yaw, level), self._drag_sigma)
 
     def _accel_odom(self, yaw: float, level_xy: np.ndarray) -> np.ndarray:
         """A levelled specific force (x-y) turned into the odometry frame, with the heading

@@ -73,8 +73,11 @@ class PlanarMotionFilter:
         self._p = state.p.copy()
         self.initialised = state.initialised
 
-    def predict(self, accel_xy_mps2: np.ndarray, dt: float) -> None:
-        """Propagate by ``dt`` s under horizontal acceleration ``accel_xy_mps2`` (odom frame)."""
+    def predict(
+        self, accel_xy_mps2: np.ndarray, dt: float, accel_sigma_mps2: float | None = None
+    ) -> None:
+        """Propagate by ``dt`` s under horizontal acceleration ``accel_xy_mps2`` (odom frame);
+        ``accel_sigma_mps2`` replaces the model's acceleration noise for this step."""
         if not self.initialised or dt <= 0.0:
             return
         a = np.asarray(accel_xy_mps2, dtype=float)
@@ -84,7 +87,8 @@ class PlanarMotionFilter:
         # P <- F P F^T + q g g^T with F = [[1, dt], [0, 1]], g = [dt^2 / 2, dt], written out
         # (this runs at the IMU rate and again for every late scan's replay)
         (p00, p01), (_, p11) = self._p.tolist()
-        q, dt2 = self._q, dt * dt
+        q = self._q if accel_sigma_mps2 is None else accel_sigma_mps2**2
+        dt2 = dt * dt
         n00 = p00 + 2.0 * dt * p01 + dt2 * p11 + q * 0.25 * dt2 * dt2
         n01 = p01 + dt * p11 + q * 0.5 * dt2 * dt
         self._p = np.array([[n00, n01], [n01, p11 + q * dt2]])
@@ -106,6 +110,18 @@ class PlanarMotionFilter:
         innovation = z - self._x[:, 0]
         self._x += np.outer(innovation, k)
         self._p = p - np.outer(k, p[0, :])
+        self._p = 0.5 * (self._p + self._p.T)
+
+    def update_velocity(self, velocity_xy_mps: np.ndarray, sigma_mps: float) -> None:
+        """Correct with a velocity (vx, vy), odometry frame, m/s, isotropic 1-sigma
+        ``sigma_mps`` (the rotor-drag velocity of :mod:`slam_uav.slam.drag_velocity`)."""
+        if not self.initialised:
+            return
+        z = np.asarray(velocity_xy_mps, dtype=float)
+        p = self._p
+        k = p[:, 1] / (p[1, 1] + sigma_mps**2)  # gain (2,) for position and velocity
+        self._x += np.outer(z - self._x[:, 1], k)
+        self._p = p - np.outer(k, p[1, :])
         self._p = 0.5 * (self._p + self._p.T)
 
 

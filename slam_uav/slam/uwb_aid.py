@@ -43,6 +43,11 @@ MAX_GATE_POSITION_SIGMA_M = 0.5
 """The prediction's sigma the gate allows for at most, m (a blackout of seconds)."""
 MAX_FIX_SIGMA_M = 0.5
 """A fix less certain than this (poor geometry) is not used, m."""
+MIN_FIX_SIGMA_M = 0.5
+"""The sigma a fix is handed out with at least, m: on map2 (3-5 of ~40 anchors in line of
+sight) single-epoch fixes were 0.1-0.5 m off where their geometry claimed 0.1-0.25 m, as
+ranges that pass the map and the gate still carry multipath. At this weight the fixes bound
+a long hold's drift without pulling a short one around."""
 
 
 @dataclass(frozen=True)
@@ -51,7 +56,7 @@ class UwbFix:
 
     t: float  # epoch time, s
     xy_m: np.ndarray  # (2,) body centre, m
-    sigma_m: float  # horizontal 1-sigma (largest axis of the GDOP covariance), m
+    sigma_m: float  # horizontal 1-sigma: the GDOP covariance's largest axis, >= MIN_FIX_SIGMA_M
     ranges_used: int
 
 
@@ -148,4 +153,4 @@ class UwbBlackoutAid:
         sigma = math.sqrt(max(float(np.linalg.eigvalsh(sol.covariance).max()), 0.0))
         if not sigma <= MAX_FIX_SIGMA_M:
             return None
-        return UwbFix(t, sol.xy - lever, sigma, len(ranges))
+        return UwbFix(t, sol.xy - lever, max(sigma, MIN_FIX_SIGMA_M), len(ranges))

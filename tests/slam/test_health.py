@@ -82,14 +82,16 @@ def test_failsafe_holds_when_lost_slows_when_degraded_and_lands_after_the_limit(
     assert fs.scale(cmd).vx_mps == pytest.approx(0.8 * CFG.degraded_speed_scale)
     fs.monitor.state = "lost"
     assert fs.lost(20.0) and not fs.landing
-    hold = fs.hold(1.0, np.array([2.0, 3.0]))  # the hold point
+    hold = fs.hold(1.0, np.array([2.0, 3.0]), np.array([2.0, 3.0]))  # the hold point
     assert (hold.vx_mps, hold.vy_mps, hold.yaw_rate_rps, hold.altitude_m) == (0, 0, 0, 1.0)
-    back = fs.hold(1.0, np.array([2.1, 3.0]))  # drifted 0.1 m in +x: pulled back
+    back = fs.hold(
+        1.0, np.array([9.0, 9.0]), np.array([2.1, 3.0])
+    )  # drifted 0.1 m in +x: pulled back
     assert back.vx_mps == pytest.approx(-0.1 * HOLD_GAIN_PER_S) and back.vy_mps == 0.0
-    far = fs.hold(1.0, np.array([12.0, 3.0]))
+    far = fs.hold(1.0, np.array([9.0, 9.0]), np.array([12.0, 3.0]))
     assert math.hypot(far.vx_mps, far.vy_mps) == pytest.approx(HOLD_MAX_SPEED_MPS)
     assert fs.lost(20.0 + CFG.land_after_lost_s) and fs.landing
-    assert fs.hold(1.0, np.array([2.0, 3.0])).altitude_m == 0.0
+    assert fs.hold(1.0, np.array([2.0, 3.0]), np.array([2.0, 3.0])).altitude_m == 0.0
     assert fs.summary()["holds"] == 1
 
 
