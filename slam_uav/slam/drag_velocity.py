@@ -27,14 +27,19 @@ def drag_velocity_level(
     specific_force_body_mps2: np.ndarray,
     rotation_level: np.ndarray,
     drag_per_mass_per_s: np.ndarray,
+    vertical_mps: float = 0.0,
 ) -> np.ndarray:
     """Horizontal air-relative velocity (vx, vy) in the level frame, m/s.
 
     ``specific_force_body_mps2`` (3,) is the accelerometer's reading (body frame),
-    ``rotation_level`` (3, 3) the level frame from the body (the attitude filter's) and
+    ``rotation_level`` (3, 3) the level frame from the body (the attitude filter's),
     ``drag_per_mass_per_s`` (2,) the linear drag coefficients over the mass along body x
-    and y, 1/s. The body's vertical velocity is taken as zero (a hold).
+    and y, 1/s, and ``vertical_mps`` the level frame's vertical velocity (0: a hold). The
+    drag gives the body-frame x and y velocities; with the vertical one given, the level
+    frame's horizontal velocity solves ``(L^T v)_xy = v_body_xy`` (L = ``rotation_level``).
     """
     f = np.asarray(specific_force_body_mps2, dtype=float)
-    v_body = np.array([-f[0] / drag_per_mass_per_s[0], -f[1] / drag_per_mass_per_s[1], 0.0])
-    return (np.asarray(rotation_level, dtype=float) @ v_body)[:2]
+    v_body_xy = -f[:2] / np.asarray(drag_per_mass_per_s, dtype=float)
+    body_from_level = np.asarray(rotation_level, dtype=float).T
+    rhs = v_body_xy - body_from_level[:2, 2] * vertical_mps
+    return np.linalg.solve(body_from_level[:2, :2], rhs)
