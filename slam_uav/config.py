@@ -460,12 +460,12 @@ class SlamConfig(Section):
         4, ge=1, le=1000, description="integrate every n-th scan (keyframe scans always)"
     )
     blackout_aid_after_s: float = Field(
-        0.15,
+        0.1,
         ge=0.0,
         le=60.0,
-        description="no scan for this long (s; 6 scan periods at 40 Hz, the health monitor's "
-        "lidar_stale_s): UWB fixes correct the motion filter directly (slam/uwb_aid.py; "
-        "0: never)",
+        description="no scan for this long (s; 4 scan periods at 40 Hz, the health monitor's "
+        "lidar_stale_s): the rotor-drag velocity and UWB fixes correct the motion filter "
+        "(slam/drag_velocity.py, slam/uwb_aid.py; 0: never)",
     )
     blackout_accel_sigma_mps2: float = Field(
         1.0,
@@ -693,13 +693,17 @@ class HealthConfig(Section):
 
     enabled: bool = Field(True, description="monitor and failsafes (false: neither)")
     imu_lost_s: float = Field(0.2, gt=0.0, le=60.0, description="no IMU for this: lost")
-    lidar_stale_s: float = Field(0.15, gt=0.0, le=60.0, description="no scan: degraded")
+    lidar_stale_s: float = Field(
+        0.1, gt=0.0, le=60.0, description="no scan (4 periods at 40 Hz): degraded"
+    )
     lidar_lost_s: float = Field(
-        0.3,
+        0.15,
         gt=0.0,
         le=60.0,
-        description="no scan for this: lost (hold at once: map1, a 3 s blackout at 30 s: held "
-        "from 31.0 s with 1.0, from 30.25 s with 0.25; a healthy scan is at most 0.05 s old)",
+        description="no scan for this: lost (hold at once: a healthy scan is at most 0.05 s "
+        "old; every 0.15 s flown on at cruise speed is 0.15 m more to brake from: map2, a "
+        "3 s blackout at 40 s, starts 0-3: the hold's largest displacement 0.25-0.44 m with "
+        "0.3 s)",
     )
     uwb_stale_s: float = Field(
         1.0, gt=0.0, le=600.0, description="aligned, no UWB epoch with ranges: degraded"

@@ -40,7 +40,7 @@ def _healthy(t: float, **change) -> HealthInputs:
         ({"last_imu_t": 9.0}, "lost", "imu_stale"),
         ({"last_scan_t": 8.5}, "lost", "lidar_stale"),
         ({"last_scan_t": 8.5, "last_range_t": 5.0}, "lost", "lidar_and_uwb_stale"),
-        ({"last_scan_t": 9.8}, "degraded", "lidar_stale"),
+        ({"last_scan_t": 9.88}, "degraded", "lidar_stale"),
         ({"last_altitude_t": 9.0}, "degraded", "sonar_stale"),
         ({"return_fraction": 0.2}, "degraded", "few_returns"),
         ({"uwb_nis": 400.0}, "degraded", "uwb_inconsistent"),
@@ -59,14 +59,14 @@ def test_each_condition_gives_its_state_and_reason(change, state, reason):
 
 def test_worse_at_once_better_after_the_recovery_time_and_the_time_adds_up():
     mon = HealthMonitor(CFG)
-    t = np.arange(0.0, 10.0, 0.05)
+    t = np.arange(0.0, 10.0, 0.01)
     for ti in t:
         blackout = 3.0 <= ti < 6.0
-        mon.update(_healthy(ti, last_scan_t=3.0 if blackout else ti - 0.03))
+        mon.update(_healthy(ti, last_scan_t=3.0 if blackout else ti - 0.005))
     moves = [(m["to"], m["t"]) for m in mon.transitions]
-    assert moves[0] == ("degraded", pytest.approx(3.2, abs=0.051))  # 0.15 s without a scan
-    assert moves[1] == ("lost", pytest.approx(3.35, abs=0.051))  # 0.3 s
-    assert moves[2] == ("ok", pytest.approx(6.0 + CFG.recover_s, abs=0.051))
+    assert moves[0] == ("degraded", pytest.approx(3.0 + CFG.lidar_stale_s, abs=0.011))
+    assert moves[1] == ("lost", pytest.approx(3.0 + CFG.lidar_lost_s, abs=0.011))
+    assert moves[2] == ("ok", pytest.approx(6.0 + CFG.recover_s, abs=0.011))
     assert sum(mon.time_in_s.values()) == pytest.approx(t[-1])
 
 
@@ -98,8 +98,8 @@ def test_failsafe_holds_when_lost_slows_when_degraded_and_lands_after_the_limit(
 @pytest.mark.slow
 def test_a_lidar_and_uwb_blackout_makes_the_vehicle_hold_then_it_flies_on():
     """Scans and every anchor stop for 3 s in flight (faults lidar_blackout, anchor_outage):
-    the monitor goes lost (the scans first), the vehicle holds within 0.5 m of where it
-    was, then recovers and the mission goes on."""
+    the monitor goes lost (the scans first), the vehicle stays within 0.5 m of where it
+    was when the blackout began, then recovers and the mission goes on."""
     start, end = 12.0, 15.0
     cfg = load_config(
         None,
@@ -121,7 +121,7 @@ def test_a_lidar_and_uwb_blackout_makes_the_vehicle_hold_then_it_flies_on():
     assert lost and {"lidar_stale", "lidar_and_uwb_stale"} & set(lost[0]["reasons"])
     assert start < lost[0]["t"] < start + 0.5
     assert health["final"] == "ok" and health["holds"] == 1 and not health["landed"]
-    held = np.array([p for t, p in positions if t >= lost[0]["t"]])
+    held = np.array([p for t, p in positions])
     assert np.hypot(*(held - held[0]).T).max() < 0.5
     assert results["collisions"] == 0 and results["reason"] != "failsafe_land"
     assert [f["kind"] for f in results["faults"] if f["fired"]] == [
