@@ -62,6 +62,9 @@ class ExploreEnvConfig(BaseModel):
     reward: RewardConfig = Field(default_factory=RewardConfig)
     config: Path | None = Field(None, description="a TOML/YAML mission config file")
     overrides: list[str] = Field(default_factory=list, description="key=value (--set)")
+    faults: list[str] = Field(
+        default_factory=list, description="KIND@T[:ARGS] (--fault), injected in every episode"
+    )
 
 
 def env_config(**kwargs) -> ExploreEnvConfig:

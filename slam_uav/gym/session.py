@@ -26,7 +26,7 @@ def planner_path(cfg: ExploreEnvConfig) -> str:
 
 def mission_config(cfg: ExploreEnvConfig, run_seed: int) -> Config:
     """The mission's configuration for one episode (the file and ``--set`` overrides, then
-    the environment's own settings)."""
+    the environment's own settings, and the ``--fault`` events)."""
     overrides = [
         *cfg.overrides,
         f"seed={run_seed}",
@@ -38,7 +38,7 @@ def mission_config(cfg: ExploreEnvConfig, run_seed: int) -> Config:
             f"nav.gym_velocity.max_speed_mps={cfg.max_speed_mps}",
             f"nav.gym_velocity.max_yaw_rate_rps={cfg.max_yaw_rate_rps}",
         ]
-    return load_config(cfg.config, overrides)
+    return load_config(cfg.config, overrides, cfg.faults)
 
 
 def agent_action_space(cfg: ExploreEnvConfig) -> spaces.Space:

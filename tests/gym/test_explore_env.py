@@ -167,3 +167,19 @@ def test_bad_settings_are_one_line_user_errors():
         ExploreEnv(speed=3)
     with pytest.raises(UserError, match="unknown world"):
         ExploreEnv(world="no_such_world")
+
+
+def test_faults_reach_every_episode_and_a_bad_one_is_a_user_error():
+    from slam_uav.gym.config import env_config
+    from slam_uav.gym.session import mission_config
+
+    cfg = env_config(world="small", faults=["lidar_blackout@1:0.5", "wind@0:1.0"])
+    events = mission_config(cfg, 3).faults
+    assert [(e.kind, e.t_s) for e in events] == [("lidar_blackout", 1.0), ("wind", 0.0)]
+    env = ExploreEnv(world="small", max_time_s=3, faults=["lidar_blackout@1:0.5"])
+    try:
+        _rollout(env, 0, 30)  # flies through the blackout
+    finally:
+        env.close()
+    with pytest.raises(UserError, match="--fault 'lidar_blackout@x'"):
+        ExploreEnv(faults=["lidar_blackout@x"])
