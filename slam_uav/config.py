@@ -73,6 +73,23 @@ class ControllerConfig(Section):
     rate_kp: float = Field(
         20.0, gt=0.0, description="body-rate P gain (torque = J * k * error), 1/s"
     )
+    rate_ki: float = Field(
+        60.0,
+        ge=0.0,
+        description="body-rate I gain (torque += J * ki * integral of the rate error), 1/s^2; "
+        "as in PX4's rate PID, it takes away the steady attitude error a torque imbalance "
+        "(a weak rotor, an off-centre mass) leaves under P alone. With att_kp 8 and rate_kp "
+        "20 the attitude loop's poles go from -10 +- 7.8j to -8.6 +- 9.9j (damping 0.79 -> "
+        "0.66) plus the integral's -2.8 1/s (0.36 s); 0 turns it off",
+    )
+    rate_integral_limit_nm: list[Annotated[float, Field(ge=0.0)]] = Field(
+        default_factory=lambda: [0.3, 0.3, 0.05],
+        min_length=3,
+        max_length=3,
+        description="bound of the rate integral's torque, body x, y, z, N*m (anti-windup): "
+        "about 3x the 0.1 N*m roll/pitch imbalance of one rotor at 80 % thrust, and a "
+        "small yaw share (yaw torque is ~1.6 % of thrust per metre)",
+    )
     max_speed_mps: float = Field(1.0, gt=0.0, le=10.0, description="horizontal speed limit")
     max_vz_mps: float = Field(0.8, gt=0.0, le=5.0)
     max_tilt_deg: float = Field(20.0, gt=0.0, le=45.0)

@@ -7,7 +7,10 @@
 * Attitude: the geometric attitude error of Lee et al. (2010) on SO(3) between the current
   rotation and the one whose z axis is the thrust vector at the desired yaw, times a P gain,
   gives body-rate setpoints.
-* Body rates (P on inertia-scaled error plus the gyroscopic term) give body torques.
+* Body rates (PI on the inertia-scaled error plus the gyroscopic term) give body torques. The
+  integral (as in PX4's rate controller) holds the torque a disturbance needs (a rotor that
+  lost thrust, an off-centre mass), so the attitude error goes to zero; it is bounded per
+  axis and frozen while the mixer saturates (roll, pitch) or cuts yaw (yaw): anti-windup.
 * Mixing inverts the X-quad allocation (collective thrust, three torques -> four rotor
   thrusts), clips every rotor to its speed limits and returns rotor speed commands, rad/s.
 
@@ -64,9 +67,11 @@ class FlightController:
 
     def reset(self) -> None:
         self._vel_integral = [0.0, 0.0, 0.0]
+        self._rate_integral_nm = [0.0, 0.0, 0.0]  # body torque of the rate integral, N m
         self._yaw_ref: float | None = None
         self.saturated = False
         self.yaw_limited = False
+        self.tilt_error_rad = 0.0
 
     def reframe(self, dyaw_rad: float) -> None:
         """The navigation frame turned by ``dyaw_rad`` (the estimator aligned its map frame
@@ -122,7 +127,7 @@ class FlightController:
 
         fx, fy, fz = self._thrust_per_mass(v_sp, state.velocity_mps.tolist(), dt)
         rates = self._attitude_rates(fx, fy, fz, r, yaw_rate)
-        tx, ty, tz = self._body_torques(rates, state.body_rate_rps.tolist())
+        tx, ty, tz = self._body_torques(rates, state.body_rate_rps.tolist(), dt)
 
         collective = self.vehicle.mass_kg * (fx * r02 + fy * r12 + fz * r22)
         return self._mix_to_rotor_speeds(collective, tx, ty, tz)
@@ -182,23 +187,39 @@ class FlightController:
         e_x = 0.5 * (dot(d3, c2) - dot(c3, d2))
         e_y = 0.5 * (dot(d1, c3) - dot(c1, d3))
         e_z = 0.5 * (dot(d2, c1) - dot(c2, d1))
+        self.tilt_error_rad = math.hypot(e_x, e_y)  # |roll, pitch| of vee(e_R), diagnostics
         rate_x = -cfg.att_kp * e_x
         rate_y = -cfg.att_kp * e_y
         rate_z = -cfg.yaw_kp * e_z + yaw_rate * r22
         return rate_x, rate_y, rate_z
 
     def _body_torques(
-        self, rates: tuple[float, float, float], body_rate: list[float]
+        self, rates: tuple[float, float, float], body_rate: list[float], dt: float
     ) -> tuple[float, float, float]:
-        """Body torques (N m): P on the inertia-scaled rate error plus the gyroscopic term."""
+        """Body torques (N m): PI on the inertia-scaled rate error plus the gyroscopic term.
+
+        The integral is kept as a torque, body frame, clamped to ``rate_integral_limit_nm``;
+        it integrates only on axes the last mix did not limit (conditional integration).
+        """
         cfg = self.cfg
         rate_x, rate_y, rate_z = rates
         wx, wy, wz = body_rate
         jx, jy, jz = self._inertia_f
+        ex, ey, ez = rate_x - wx, rate_y - wy, rate_z - wz
+        ix, iy, iz = self._rate_integral_nm
+        if cfg.rate_ki > 0.0:
+            ki_dt = cfg.rate_ki * dt
+            lx, ly, lz = cfg.rate_integral_limit_nm
+            if not self.saturated:
+                ix = min(lx, max(-lx, ix + jx * ki_dt * ex))
+                iy = min(ly, max(-ly, iy + jy * ki_dt * ey))
+            if not (self.saturated or self.yaw_limited):
+                iz = min(lz, max(-lz, iz + jz * ki_dt * ez))
+            self._rate_integral_nm = [ix, iy, iz]
         k = cfg.rate_kp
-        tx = jx * k * (rate_x - wx) + (wy * jz * wz - wz * jy * wy)
-        ty = jy * k * (rate_y - wy) + (wz * jx * wx - wx * jz * wz)
-        tz = jz * k * (rate_z - wz) + (wx * jy * wy - wy * jx * wx)
+        tx = jx * k * ex + ix + (wy * jz * wz - wz * jy * wy)
+        ty = jy * k * ey + iy + (wz * jx * wx - wx * jz * wz)
+        tz = jz * k * ez + iz + (wx * jy * wy - wy * jx * wx)
         return tx, ty, tz
 
     def _mix_to_rotor_speeds(
