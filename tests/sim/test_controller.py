@@ -115,3 +115,48 @@ def test_large_yaw_demand_keeps_position_and_altitude(vehicle):
     assert np.abs(xyz[:, 2] - 1.0).max() < 0.03
     assert np.hypot(xyz[:, 0], xyz[:, 1]).max() < 0.05
     assert not ctrl.saturated
+
+
+@pytest.mark.parametrize("rotor", [0, 1])
+def test_a_rotor_at_80_percent_thrust_leaves_no_steady_attitude_error(vehicle, rotor):
+    """One rotor's thrust constant drops 20 % in hover: the rate integral takes over the
+    roll/pitch torque it no longer gives (about 0.12 N m), so the attitude error goes to zero
+    and the vehicle stays put, also through a yaw turn (the imbalance is body-fixed). Rate P
+    alone (rate_ki 0) kept a 4.8 deg attitude error, drifted 0.26 m and 0.4 m in the turn;
+    with the integral (measured): 0.07 m at the onset, 0.015 m after 2 s, 0.02 m in the turn."""
+    cid, quad, ctrl = vehicle
+    fly(cid, quad, ctrl, lambda t: PositionCommand(0.0, 0.0, 1.0, 0.4), 3.0)
+    loss = [0.0] * 4
+    loss[rotor] = 0.2
+    quad.set_disturbance(loss, [0.0, 0.0, 0.0])
+    t, xyz, _, _ = fly(cid, quad, ctrl, lambda t: PositionCommand(0.0, 0.0, 1.0, 0.4), 6.0)
+    drift = np.hypot(xyz[:, 0], xyz[:, 1])
+    assert drift.max() < 0.1
+    assert drift[t > 2.0].max() < 0.03
+    assert np.degrees(ctrl.tilt_error_rad) < 0.1
+    assert abs(ctrl._rate_integral_nm[0]) == pytest.approx(0.12, abs=0.03)
+    # 5 % of the total thrust lost: the vertical PI recovers a dip of about 5 cm
+    assert np.abs(xyz[:, 2] - 1.0).max() < 0.07 and abs(xyz[-1, 2] - 1.0) < 0.01
+    _, xyz, yaw, _ = fly(cid, quad, ctrl, lambda t: PositionCommand(0.0, 0.0, 1.0, 3.0), 5.0)
+    assert abs(np.unwrap(yaw)[-1] - 3.0) < 0.05
+    assert np.hypot(xyz[:, 0], xyz[:, 1]).max() < 0.05
+
+
+def test_the_rate_integral_is_bounded_and_frozen_while_saturated(vehicle):
+    """Anti-windup: a rotor at 40 % thrust needs more roll/pitch torque than the bound, so the
+    integral sits at ``rate_integral_limit_nm``; while the mixer clips it does not move."""
+    cid, quad, ctrl = vehicle
+    fly(cid, quad, ctrl, lambda t: PositionCommand(0.0, 0.0, 1.0, 0.0), 2.0)
+    quad.set_disturbance([0.6, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+    fly(cid, quad, ctrl, lambda t: PositionCommand(0.0, 0.0, 1.0, 0.0), 2.0)
+    lx, ly, lz = ctrl.cfg.rate_integral_limit_nm
+    ix, iy, iz = ctrl._rate_integral_nm
+    assert abs(ix) <= lx + 1e-12 and abs(iy) <= ly + 1e-12 and abs(iz) <= lz + 1e-12
+    assert max(abs(ix), abs(iy)) == pytest.approx(lx)
+    ctrl.saturated = True
+    before = list(ctrl._rate_integral_nm)
+    s = quad.read_state(0.0)
+    rot = quat_to_matrix(s.quaternion_xyzw)
+    fs = FlightState(s.position_m, s.velocity_mps, rot, rot.T @ s.angular_velocity_rps + 1.0)
+    ctrl._body_torques((0.0, 0.0, 0.0), fs.body_rate_rps.tolist(), 0.01)
+    assert ctrl._rate_integral_nm == before
