@@ -906,12 +906,41 @@ FAULT_KINDS: dict[str, type[FaultEvent]] = {
 """Fault kind -> its model."""
 
 
+class ScanFilterConfig(Section):
+    """What every scan goes through on board before the estimator and the planner see it
+    (slam/scan_filter.py: remove_speckle)."""
+
+    speckle_filter: bool = Field(
+        True,
+        description="drop returns that no neighbouring beam backs (spurious echoes from glass "
+        "or dust: lone short returns that map phantom obstacles and stop the safety layer)",
+    )
+    window: int = Field(
+        2,
+        ge=1,
+        le=20,
+        description="beams on each side that may back a return; 2 keeps a surface's returns "
+        "when one neighbour in between was dropped",
+    )
+    max_difference_m: float = Field(
+        0.05, ge=0.0, le=5.0, description="a neighbour backs a return this near in range, m"
+    )
+    max_difference_per_m: float = Field(
+        0.03,
+        ge=0.0,
+        le=1.0,
+        description="plus this share of the range: neighbours 0.25 deg apart on a wall seen "
+        "at 80 deg incidence differ by 2.5 % of the range (5 m: 0.12 m of 0.2 m allowed)",
+    )
+
+
 class Config(Section):
     seed: int = Field(0, ge=0, le=2**32 - 1)
     physics: PhysicsConfig = Field(default_factory=PhysicsConfig)
     quadrotor: QuadrotorConfig = Field(default_factory=QuadrotorConfig)
     controller: ControllerConfig = Field(default_factory=ControllerConfig)
     lidar: LidarConfig = Field(default_factory=LidarConfig)
+    scan_filter: ScanFilterConfig = Field(default_factory=ScanFilterConfig)
     uwb: UwbConfig = Field(default_factory=UwbConfig)
     comms: CommsConfig = Field(default_factory=CommsConfig)
     team: TeamConfig = Field(default_factory=TeamConfig)

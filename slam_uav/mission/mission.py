@@ -222,6 +222,7 @@ class Mission:
             takeoff_timeout_s=cfg.mission.takeoff_timeout_s,
             imu_dt_s=1.0 / cfg.imu.rate_hz,
             index=index,
+            scan_filter=cfg.scan_filter,
         )
         if cfg.health.enabled and estimator is not None and not self.scripted:
             vehicle.failsafe = Failsafe(cfg.health)

@@ -13,9 +13,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
+from slam_uav.config import ScanFilterConfig
 from slam_uav.mission.failsafe import Failsafe
 from slam_uav.mission.localisation import Localisation
 from slam_uav.mission.schedule import Schedule
@@ -25,6 +27,7 @@ from slam_uav.sim.altitude_filter import AltitudeFilter
 from slam_uav.sim.controller import FlightController
 from slam_uav.sim.simulator import Simulator, StepOutput
 from slam_uav.slam.estimator import Estimator
+from slam_uav.slam.scan_filter import remove_speckle
 from slam_uav.types import PositionCommand, Setpoint, VelocityCommand
 
 TAKEOFF_ALTITUDE_TOLERANCE_M = 0.05
@@ -48,6 +51,7 @@ class Vehicle:
         takeoff_timeout_s: float,
         imu_dt_s: float,
         index: int = 0,
+        scan_filter: ScanFilterConfig | None = None,
     ) -> None:
         self.sim, self.localisation, self.planner = sim, localisation, planner
         self.index = index  # the airframe it flies in the simulator
@@ -58,6 +62,8 @@ class Vehicle:
         self.cruise_altitude_m = cruise_altitude_m
         self._takeoff_timeout_s = takeoff_timeout_s
         self._imu_dt_s = imu_dt_s
+        #: every scan passes this filter before the estimator and the planner (None: raw)
+        self.scan_filter = scan_filter
         self.setpoint: Setpoint | None = None
         self.phase = "takeoff"  # -> "navigate"
         self.takeoff_time_s: float | None = None
@@ -75,7 +81,12 @@ class Vehicle:
         return self.phase == "navigate" and not (self.failsafe and self.failsafe.landing)
 
     def sense(self, out: StepOutput) -> None:
-        """This step's sensor messages into the altitude filter and the estimator."""
+        """This step's sensor messages into the altitude filter and the estimator (a scan
+        through :attr:`scan_filter` first)."""
+        if out.scan is not None and self.scan_filter is not None:
+            scan = remove_speckle(out.scan, self.scan_filter)
+            if scan is not out.scan:
+                out = replace(out, scan=scan)
         if out.imu is not None:
             self.gyro_rps = out.imu.angular_rate_rps
             self.altitude.predict(out.imu.specific_force_mps2, out.rotation, self._imu_dt_s)

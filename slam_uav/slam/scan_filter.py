@@ -6,15 +6,19 @@ beam hits a wall above or below the scan height (its range, projected, is too lo
 every return by the roll/pitch rotation (from an attitude filter) into the level frame at the
 sensor's origin, drops what cannot be a wall at the scan height and flattens the rest to z = 0,
 the form KISS-ICP tracks in 2D.
+
+:func:`remove_speckle` drops the returns no neighbouring beam backs (spurious echoes); the
+vehicle applies it to every scan before the estimator and the planner see it.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from functools import lru_cache
 
 import numpy as np
 
-from slam_uav.config import OdometryConfig
+from slam_uav.config import OdometryConfig, ScanFilterConfig
 from slam_uav.types import LidarScan
 
 MIN_FLOOR_CUT_FRACTION = 0.5
@@ -119,3 +123,49 @@ def densify_polyline(points: np.ndarray, step_m: float, max_gap_m: float) -> np.
         frac = (np.arange(total) - first + 1) / np.repeat(n + 1, n)
         out[len(pts) :, :2] = xy[which] + frac[:, None] * d[which]
     return out
+
+
+def speckle_mask(
+    ranges_m: np.ndarray, window: int, max_difference_m: float, max_difference_per_m: float
+) -> np.ndarray:
+    """Which beams read a spurious echo: ``(N,)`` bool, True for a return that no neighbour
+    backs and that stands in front of all of them (a speckle filter in the manner of ROS
+    laser_filters' ``LaserScanSpeckleFilter``, one-sided).
+
+    A neighbour (one of the ``window`` beams on either side) backs a return at range ``r``
+    when it returned within ``tol = max_difference_m + max_difference_per_m * r`` (m). A
+    surface is hit by several adjacent beams (0.25 deg apart: 4.4 mm at 1 m), so its returns
+    back each other even with a beam dropped between them; an echo from glass or dust (the
+    first echo wins: one beam nearer than the wall behind it) stands alone, more than ``tol``
+    nearer than every neighbour (a neighbour without a return counts as farther). A lone
+    return *behind* its neighbours (a far wall grazed between nearer beams) is kept: it is
+    not what an echo in front looks like. Non-finite ranges are never flagged. Vectorised.
+    """
+    r = np.asarray(ranges_m, dtype=float)
+    n = r.size
+    finite = np.isfinite(r)
+    if window < 1 or n < 2:
+        return np.zeros(n, dtype=bool)
+    tol = max_difference_m + max_difference_per_m * np.where(finite, r, 0.0)
+    flagged = finite.copy()
+    for k in range(1, min(window, n - 1) + 1):
+        # a neighbour k beams away that is not farther than r + tol clears the flag
+        near_left = ~(r[:-k] > r[k:] + tol[k:])  # neighbour i-k of beam i (i >= k)
+        near_right = ~(r[k:] > r[:-k] + tol[:-k])  # neighbour i+k of beam i (i < n-k)
+        flagged[k:] &= ~near_left
+        flagged[:-k] &= ~near_right
+    return flagged
+
+
+def remove_speckle(scan: LidarScan, cfg: ScanFilterConfig) -> LidarScan:
+    """``scan`` with its spurious echoes (:func:`speckle_mask`) set to ``inf`` (no return);
+    the same object when the filter is off or flags nothing."""
+    if not cfg.speckle_filter:
+        return scan
+    r = scan.ranges_m
+    spurious = speckle_mask(r, cfg.window, cfg.max_difference_m, cfg.max_difference_per_m)
+    if not spurious.any():
+        return scan
+    out = np.where(spurious, np.inf, r)
+    out.setflags(write=False)
+    return replace(scan, ranges_m=out)
