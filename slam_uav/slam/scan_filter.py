@@ -139,7 +139,9 @@ def speckle_mask(
     first echo wins: one beam nearer than the wall behind it) stands alone, more than ``tol``
     nearer than every neighbour (a neighbour without a return counts as farther). A lone
     return *behind* its neighbours (a far wall grazed between nearer beams) is kept: it is
-    not what an echo in front looks like. Non-finite ranges are never flagged. Vectorised.
+    not what an echo in front looks like. Non-finite ranges and the ``window`` beams at
+    either end of the scan (whose neighbours lie partly outside the field of view) are never
+    flagged. Vectorised.
     """
     r = np.asarray(ranges_m, dtype=float)
     n = r.size
@@ -154,6 +156,9 @@ def speckle_mask(
         near_right = ~(r[k:] > r[:-k] + tol[:-k])  # neighbour i+k of beam i (i < n-k)
         flagged[k:] &= ~near_left
         flagged[:-k] &= ~near_right
+    # the outermost beams see a surface's end past the field of view's edge: never flagged
+    flagged[:window] = False
+    flagged[-window:] = False
     return flagged
 
 
