@@ -1,17 +1,22 @@
-"""level_scan against an analytic box room: tilted beams, floor and ceiling hits."""
+"""level_scan against an analytic box room: tilted beams, floor and ceiling hits; the speckle
+filter against the same room with lidar_degraded's dropped beams and glints."""
 
 import math
 
 import numpy as np
 import pytest
 
-from slam_uav.config import OdometryConfig
+from dataclasses import replace
+
+from slam_uav.config import OdometryConfig, ScanFilterConfig
 from slam_uav.slam.attitude import rotation_level
 from slam_uav.slam.scan_filter import (
     densify_polyline,
     floor_cut_z,
     level_scan,
     neighbour_spacing,
+    remove_speckle,
+    speckle_mask,
 )
 from slam_uav.types import LidarScan
 
@@ -128,3 +133,56 @@ def test_neighbour_spacing_and_densify():
     # 0.1 gets one interior point, 0.2 gets three, the 1.7 m gap is not bridged
     np.testing.assert_allclose(x, [0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 2.0])
     np.testing.assert_array_equal(dense[:, 1:], 0.0)
+
+
+def degraded(r, rng, drop=0.2, glint=0.02, glint_max_m=1.5):
+    """lidar_degraded's model (sim/faults.py): glints in front (first echo wins), drops."""
+    n = r.size
+    near = rng.uniform(0.1, glint_max_m, n)
+    is_glint = (rng.random(n) < glint) & (near < r)
+    out = np.where(is_glint, near, r)
+    dropped = rng.random(n) < drop
+    out[dropped] = np.inf
+    return out, is_glint & ~dropped
+
+
+def test_the_speckle_filter_keeps_every_return_of_a_clean_room():
+    cfg = ScanFilterConfig()
+    for yaw in np.linspace(0.0, 2 * math.pi, 7):
+        scan, _, _ = box_scan(ORIGIN, 0.0, 0.0, yaw)
+        assert not speckle_mask(scan.ranges_m, 2, cfg.max_difference_m, 0.03).any()
+        assert remove_speckle(scan, cfg) is scan
+
+
+def test_the_speckle_filter_removes_glints_and_keeps_the_walls_behind_dropped_beams():
+    rng = np.random.default_rng(0)
+    cfg = ScanFilterConfig()
+    kept_glints, lost_real, glints, real = 0, 0, 0, 0
+    for yaw in np.linspace(0.0, 2 * math.pi, 20):
+        scan, _, _ = box_scan(ORIGIN, 0.0, 0.0, yaw)
+        r, is_glint = degraded(scan.ranges_m, rng)
+        out = remove_speckle(replace(scan, ranges_m=r), cfg).ranges_m
+        glints += is_glint.sum()
+        kept_glints += np.isfinite(out[is_glint]).sum()
+        lost_real += (np.isfinite(r) & ~is_glint & ~np.isfinite(out)).sum()
+        real += (np.isfinite(r) & ~is_glint).sum()
+    assert glints > 300
+    assert kept_glints / glints < 0.06  # two glints side by side may back each other
+    # a wall's returns back each other across a dropped beam; only a return whose four
+    # neighbours were all dropped (0.2^4 = 0.16 %) looks like an echo
+    assert lost_real / real < 0.003
+
+
+def test_a_lone_return_behind_its_neighbours_or_at_the_scan_ends_is_kept():
+    r = np.full(20, 4.0)
+    r[5] = 1.0  # in front of everything around it: an echo
+    r[9] = 9.0  # behind (a far wall seen between nearer beams): kept
+    r[12:15] = [1.0, np.inf, 1.02]  # a surface across a dropped beam: kept
+    r[0] = 0.5  # the first beam has no neighbour to one side: kept
+    mask = speckle_mask(r, 2, 0.05, 0.03)
+    assert np.flatnonzero(mask).tolist() == [5]
+    assert not speckle_mask(r, 2, 0.05, 0.03)[np.isinf(r)].any()
+    off = ScanFilterConfig(speckle_filter=False)
+    scan = LidarScan(0.0, r, ANGLE_MIN, ANGLE_INC, 0.1, 30.0)
+    assert remove_speckle(scan, off) is scan
+    assert np.isinf(remove_speckle(scan, ScanFilterConfig()).ranges_m[5])
