@@ -2,11 +2,10 @@
 filter against the same room with lidar_degraded's dropped beams and glints."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
-
-from dataclasses import replace
 
 from slam_uav.config import OdometryConfig, ScanFilterConfig
 from slam_uav.slam.attitude import rotation_level
