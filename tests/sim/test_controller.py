@@ -160,3 +160,26 @@ def test_the_rate_integral_is_bounded_and_frozen_while_saturated(vehicle):
     fs = FlightState(s.position_m, s.velocity_mps, rot, rot.T @ s.angular_velocity_rps + 1.0)
     ctrl._body_torques((0.0, 0.0, 0.0), fs.body_rate_rps.tolist(), 0.01)
     assert ctrl._rate_integral_nm == before
+
+
+def test_a_step_in_crosswind_is_taken_out_of_the_velocity(vehicle):
+    """Flying 0.5 m/s along +x, a 3 m/s wind along +y starts: the drag (0.75 N) pushes the
+    vehicle sideways until the velocity PI's integral holds it (1.06 of its 2.0 bound,
+    vel_ki 0.4 1/s^2: a time constant of about vel_kp / vel_ki = 6 s). Measured: a peak
+    error of 0.18 m/s, 0.04 m/s 10 s after the step."""
+    cid, quad, ctrl = vehicle
+    fly(cid, quad, ctrl, lambda t: PositionCommand(0.0, 0.0, 1.0, 0.0), 3.0)
+
+    def along_x(t):
+        return VelocityCommand(0.5, 0.0, 1.0, 0.0, "world")
+
+    fly(cid, quad, ctrl, along_x, 3.0)
+    quad.set_disturbance([0.0] * 4, [0.0, 3.0, 0.0])
+    t, xyz, _, _ = fly(cid, quad, ctrl, along_x, 12.0)
+    v = np.diff(xyz[:, :2], axis=0) * HZ
+    err = np.hypot(v[:, 0] - 0.5, v[:, 1])
+    assert 0.1 < err.max() < 0.25  # the step is felt, and held
+    assert err[t[1:] > 10.0].max() < 0.06
+    assert err[-HZ:].mean() < err[: 2 * HZ].mean() / 3
+    assert abs(ctrl._vel_integral[1]) < 2.0  # inside its bound: no windup
+    assert np.abs(xyz[:, 2] - 1.0).max() < 0.05
