@@ -4,7 +4,8 @@ A range to an anchor that the LIDAR sees a wall in front of cannot be line of si
 path goes through that wall, so the range reads long (0.2–1.5 m here, metres in real
 buildings). Given the estimated bearing of the anchor in the body frame and its horizontal
 distance, the scan beams within an angular window around that bearing tell: the anchor is
-blocked when *every* beam in the window returns clearly short of it. The window is where the
+blocked when *every* returning beam in the window returns clearly short of it (a beam with
+no return, dropped or out of range, is no evidence). The window is where the
 anchor may be given the bearing's uncertainty (``WINDOW_RAD`` plus three sigmas of the
 estimate's heading and of its position seen from the anchor's distance). "Any beam short" would
 be wrong twice: an anchor on the wall the vehicle flies along is seen at a grazing angle, where
@@ -32,6 +33,10 @@ WINDOW_RAD = math.radians(2.0)
 """Half width of the beam window around the anchor's bearing when the bearing is certain."""
 MAX_WINDOW_RAD = math.radians(30.0)
 """The window never grows past this half width (a lost heading makes every verdict 'clear')."""
+MIN_RETURNED_SHARE = 0.5
+"""Fewer of the window's beams than this share returned: no verdict from the scan (the grid
+decides). A scanner that drops beams (``lidar_degraded``) would otherwise make almost every
+window "clear": one missing return among a window's dozen beams was read as free space."""
 MARGIN_M = 0.4
 """A return must be this much shorter than the anchor to count as a blocker (the anchor sits
 0.05 m off its own wall, which the scanner sees right behind it)."""
@@ -43,7 +48,8 @@ def blocked_by_scan(
     """True if the scan shows an obstacle between the sensor and a point at ``bearing_rad``,
     ``distance_m`` (horizontal) wherever within ``bearing_sigma_rad`` (1 sigma) of that
     bearing it is; False if it shows free space up to it at some bearing in that window; None
-    when the window leaves the field of view."""
+    when the window leaves the field of view or fewer than ``MIN_RETURNED_SHARE`` of its
+    beams returned. Beams without a return (``inf``) are no evidence either way."""
     n = scan.ranges_m.size
     half = min(WINDOW_RAD + 3.0 * max(bearing_sigma_rad, 0.0), MAX_WINDOW_RAD)
     rel = (bearing_rad - scan.angle_min_rad) % (2 * math.pi)  # from the first beam, [0, 2 pi)
@@ -52,7 +58,11 @@ def blocked_by_scan(
     if lo < 0 or hi >= n:
         return None
     window = scan.ranges_m[lo : hi + 1]
-    return bool(np.all(window < distance_m - MARGIN_M))
+    returned = np.isfinite(window)
+    if returned.sum() < MIN_RETURNED_SHARE * window.size:
+        return None
+    # a beam without a return tells nothing (dropped, or nothing within range): not "clear"
+    return not bool(np.any(returned & (window >= distance_m - MARGIN_M)))
 
 
 def bearing_sigma(yaw_sigma_rad: float, position_sigma_m: float, distance_m: float) -> float:

@@ -75,3 +75,18 @@ def test_bearing_sigma_adds_position_seen_from_distance():
     assert bearing_sigma(0.01, 0.0, 5.0) == pytest.approx(0.01)
     assert bearing_sigma(0.0, 1.0, 1.0) == pytest.approx(math.pi / 4)
     assert bearing_sigma(0.0, 0.5, 50.0) < bearing_sigma(0.0, 0.5, 5.0)
+
+
+def test_dropped_beams_are_no_evidence_of_a_clear_path():
+    """lidar_degraded drops a share of the beams (``inf``): one missing return in the window
+    must not make a blocked anchor clear; too few returns give no verdict (the map decides)."""
+    scan = scan_with_wall_at(0.5, 3.0)
+    r = scan.ranges_m.copy()
+    r[::5] = np.inf  # every fifth beam dropped
+    dropped = LidarScan(0.0, r, scan.angle_min_rad, scan.angle_increment_rad, 0.1, 30.0)
+    assert blocked_by_scan(dropped, 0.5, 8.0) is True
+    assert blocked_by_scan(dropped, 0.5, 2.9) is False
+    r[::2] = np.inf
+    r[1::4] = np.inf  # three beams in four dropped
+    sparse = LidarScan(0.0, r, scan.angle_min_rad, scan.angle_increment_rad, 0.1, 30.0)
+    assert blocked_by_scan(sparse, 0.5, 8.0) is None
