@@ -73,6 +73,23 @@ class ControllerConfig(Section):
     rate_kp: float = Field(
         20.0, gt=0.0, description="body-rate P gain (torque = J * k * error), 1/s"
     )
+    rate_ki: float = Field(
+        60.0,
+        ge=0.0,
+        description="body-rate I gain (torque += J * ki * integral of the rate error), 1/s^2; "
+        "as in PX4's rate PID, it takes away the steady attitude error a torque imbalance "
+        "(a weak rotor, an off-centre mass) leaves under P alone. With att_kp 8 and rate_kp "
+        "20 the attitude loop's poles go from -10 +- 7.8j to -8.6 +- 9.9j (damping 0.79 -> "
+        "0.66) plus the integral's -2.8 1/s (0.36 s); 0 turns it off",
+    )
+    rate_integral_limit_nm: list[Annotated[float, Field(ge=0.0)]] = Field(
+        default_factory=lambda: [0.3, 0.3, 0.05],
+        min_length=3,
+        max_length=3,
+        description="bound of the rate integral's torque, body x, y, z, N*m (anti-windup): "
+        "about 3x the 0.1 N*m roll/pitch imbalance of one rotor at 80 % thrust, and a "
+        "small yaw share (yaw torque is ~1.6 % of thrust per metre)",
+    )
     max_speed_mps: float = Field(1.0, gt=0.0, le=10.0, description="horizontal speed limit")
     max_vz_mps: float = Field(0.8, gt=0.0, le=5.0)
     max_tilt_deg: float = Field(20.0, gt=0.0, le=45.0)
@@ -918,12 +935,41 @@ FAULT_KINDS: dict[str, type[FaultEvent]] = {
 """Fault kind -> its model."""
 
 
+class ScanFilterConfig(Section):
+    """What every scan goes through on board before the estimator and the planner see it
+    (slam/scan_filter.py: remove_speckle)."""
+
+    speckle_filter: bool = Field(
+        True,
+        description="drop returns that no neighbouring beam backs (spurious echoes from glass "
+        "or dust: lone short returns that map phantom obstacles and stop the safety layer)",
+    )
+    window: int = Field(
+        2,
+        ge=1,
+        le=20,
+        description="beams on each side that may back a return; 2 keeps a surface's returns "
+        "when one neighbour in between was dropped",
+    )
+    max_difference_m: float = Field(
+        0.05, ge=0.0, le=5.0, description="a neighbour backs a return this near in range, m"
+    )
+    max_difference_per_m: float = Field(
+        0.03,
+        ge=0.0,
+        le=1.0,
+        description="plus this share of the range: neighbours 0.25 deg apart on a wall seen "
+        "at 80 deg incidence differ by 2.5 % of the range (5 m: 0.12 m of 0.2 m allowed)",
+    )
+
+
 class Config(Section):
     seed: int = Field(0, ge=0, le=2**32 - 1)
     physics: PhysicsConfig = Field(default_factory=PhysicsConfig)
     quadrotor: QuadrotorConfig = Field(default_factory=QuadrotorConfig)
     controller: ControllerConfig = Field(default_factory=ControllerConfig)
     lidar: LidarConfig = Field(default_factory=LidarConfig)
+    scan_filter: ScanFilterConfig = Field(default_factory=ScanFilterConfig)
     uwb: UwbConfig = Field(default_factory=UwbConfig)
     comms: CommsConfig = Field(default_factory=CommsConfig)
     team: TeamConfig = Field(default_factory=TeamConfig)
