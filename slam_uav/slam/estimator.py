@@ -49,7 +49,7 @@ from slam_uav.slam.alignment import (
     horizontal_sigma,
     prior_sigmas,
 )
-from slam_uav.slam.factor_graph import PoseGraph
+from slam_uav.slam.factor_graph import GraphSize, PoseGraph
 from slam_uav.slam.front_end import FrontEnd, PoseTrack, ScanStep
 from slam_uav.slam.health import HealthInputs, nis_of
 from slam_uav.slam.initializer import InitialAlignment
@@ -458,6 +458,20 @@ class Estimator:
         """The single-epoch trilateration fixes of the tag, world frame."""
         xy = np.array(self._fixes.xy).reshape(-1, 2)
         return TagFixes(np.array(self._fixes.times_s), xy)
+
+    def graph_size(self) -> GraphSize:
+        """The pose graph's size now (keyframes, those still in iSAM2, factors)."""
+        return self._graph.size()
+
+    @property
+    def isam_update_count(self) -> int:
+        """iSAM2 updates so far (``stats().isam_update_ms`` without copying it)."""
+        return len(self._graph.update_ms)
+
+    @property
+    def scan_count(self) -> int:
+        """Scans processed so far (``stats().scan_ms`` without copying it)."""
+        return len(self._scan_ms)
 
     def stats(self) -> EstimatorStats:
         """Counts and timings so far."""

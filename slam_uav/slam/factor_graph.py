@@ -46,6 +46,7 @@ from gtsam.symbol_shorthand import B, S, X
 from slam_uav.config import FactorGraphConfig
 
 __all__ = [
+    "GraphSize",
     "PoseGraph",
     "RangeResiduals",
     "levenberg_marquardt",
@@ -176,6 +177,16 @@ class RangeResiduals:
 
 
 @dataclass(frozen=True)
+class GraphSize:
+    """How big the pose graph is: ``keyframes`` ever added, ``graph_keyframes`` still
+    variables of iSAM2 and ``factors`` in iSAM2 (removed ones not counted)."""
+
+    keyframes: int
+    graph_keyframes: int
+    factors: int
+
+
+@dataclass(frozen=True)
 class _RangeRecord:
     index: int
     anchor_id: int
@@ -259,6 +270,11 @@ class PoseGraph:
     @property
     def num_ranges(self) -> int:
         return len(self._ranges)
+
+    def size(self) -> GraphSize:
+        """The graph's size now (:class:`GraphSize`)."""
+        factors = self._isam.getFactorsUnsafe().nrFactors() + self._new_factors.nrFactors()
+        return GraphSize(self.num_keyframes, self.num_keyframes, int(factors))
 
     @property
     def indices(self) -> np.ndarray:

@@ -1,0 +1,196 @@
+"""Estimator cost over a long mission: is the per-update and per-scan cost bounded?
+
+Generates a large office (``--area`` m², square: 60 m x 60 m by default, floor-plan seed
+``--plan-seed``), flies it for ``--duration`` sim seconds with the live estimator on
+``benchmarks.patrol:PatrolPlanner`` (``target`` until explored, then a patrol of the
+exploration's destinations on the estimated map) and prints, for every tenth of the mission
+(by sim time): the iSAM2 update wall time median / p95 / max (ms), the per-scan estimator cost
+median / p95 (ms), the keyframes (all, and those still in the graph), the graph's factors and
+the process's resident memory (MB, at the tenth's end); then the final ATE, the growth of the
+resident memory after the first 10 minutes, and the commit. ``--json FILE`` also writes the
+table. Ground truth is used for the ATE only.
+
+Usage (from the repository root)::
+
+    python benchmarks/long_mission.py [--duration 3600] [--area 3600] [--plan-seed 0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import psutil
+
+from slam_uav.config import load_config
+from slam_uav.mission import Mission, git_commit
+from slam_uav.world.floorplan import generate_floor_plan
+from slam_uav.world.world_source import resolve_world, write_spec
+
+NAV = "benchmarks.patrol:PatrolPlanner"
+SETTLE_S = 600.0
+"""RSS growth is judged after this much sim time (the goal: <= 10 % after 10 minutes)."""
+
+
+@dataclass
+class Sample:
+    """What the hook saw at sim time ``t`` s."""
+
+    t: float
+    updates: int  # iSAM2 updates so far
+    scans: int  # scans processed so far
+    keyframes: int
+    graph_keyframes: int
+    factors: int
+    rss_mb: float
+
+
+@dataclass
+class CostHook:
+    """A mission hook: samples the estimator's counters every ``period_s`` of sim time."""
+
+    period_s: float
+    samples: list[Sample] = field(default_factory=list)
+    _next_t: float = 0.0
+
+    def start(self, spec, sim) -> None:
+        self._proc = psutil.Process()
+
+    def after_step(self, out, vehicle, evaluation) -> None:
+        if out.t < self._next_t or vehicle.estimator is None:
+            return
+        self._next_t = out.t + self.period_s
+        self.samples.append(_sample(out.t, vehicle.estimator, self._proc))
+
+    def finish(self, results) -> None:
+        pass
+
+
+def _sample(t: float, est, proc) -> Sample:
+    size = est.graph_size()
+    return Sample(
+        t=t,
+        updates=est.isam_update_count,
+        scans=est.scan_count,
+        keyframes=size.keyframes,
+        graph_keyframes=size.graph_keyframes,
+        factors=size.factors,
+        rss_mb=proc.memory_info().rss / 2**20,
+    )
+
+
+def office_world(area_m2: float, plan_seed: int, folder: Path):
+    """The square generated office of ``area_m2`` m², written to ``folder`` and resolved."""
+    spec = generate_floor_plan(plan_seed, area_m2, int(area_m2 / 100), aspect=1.0)
+    path = folder / f"office_{int(area_m2)}_s{plan_seed}.yaml"
+    write_spec(spec, path)
+    return resolve_world(path)
+
+
+def _pct(a: np.ndarray, q: float) -> float:
+    return float(np.percentile(a, q)) if len(a) else float("nan")
+
+
+def tenths(samples: list[Sample], upd: np.ndarray, scan: np.ndarray, duration: float) -> list:
+    """One row per tenth of ``duration``: the updates and scans between its boundaries."""
+    rows = []
+    prev = Sample(0.0, 0, 0, 0, 0, 0, 0.0)
+    for k in range(1, 11):
+        end = next((s for s in samples if s.t >= k * duration / 10 - 1e-9), samples[-1])
+        u, s = upd[prev.updates : end.updates], scan[prev.scans : end.scans]
+        rows.append(
+            {
+                "tenth": k,
+                "t_end_s": round(end.t, 1),
+                "isam_median_ms": round(float(np.median(u)), 2) if len(u) else None,
+                "isam_p95_ms": round(_pct(u, 95), 2),
+                "isam_max_ms": round(float(u.max()), 1) if len(u) else None,
+                "scan_median_ms": round(float(np.median(s)), 2) if len(s) else None,
+                "scan_p95_ms": round(_pct(s, 95), 2),
+                "keyframes": end.keyframes,
+                "graph_keyframes": end.graph_keyframes,
+                "factors": end.factors,
+                "rss_mb": round(end.rss_mb, 1),
+            }
+        )
+        prev = end
+    return rows
+
+
+def print_table(rows: list[dict]) -> None:
+    cols = list(rows[0])
+    print(" | ".join(cols))
+    for r in rows:
+        print(" | ".join("-" if r[c] is None else str(r[c]) for c in cols))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--duration", type=float, default=3600.0, help="sim s")
+    ap.add_argument("--area", type=float, default=3600.0, help="m² (square)")
+    ap.add_argument("--plan-seed", type=int, default=0)
+    ap.add_argument("--start", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--sample-s", type=float, default=5.0, help="sim s between samples")
+    ap.add_argument("--set", action="append", default=[], help="extra config key=value")
+    ap.add_argument("--json", type=Path, default=None)
+    args = ap.parse_args()
+    folder = Path(tempfile.gettempdir()) / "slam_uav_long_mission"
+    folder.mkdir(exist_ok=True)
+    spec = office_world(args.area, args.plan_seed, folder)
+    overrides = [
+        f"seed={args.seed}",
+        f"mission.max_time_s={args.duration}",
+        "mission.coverage_complete=1.0",  # the evaluator must not end the run
+        "mission.coverage_period_s=30",
+        # a world body of more than about 128 links (this office: ~400 wall boxes) makes
+        # pybullet 3.2.7's link-state queries fail (getBasePositionAndOrientation, seen from
+        # 1200 m² generated plans up), which the mesh ray scene's mirroring needs: cast the
+        # sensor rays in the physics client instead (the ray worker mirrors it too)
+        "physics.sensor_rays=physics",
+        "lidar.ray_worker=false",
+        *args.set,
+    ]
+    cfg = load_config(None, overrides)
+    mission = Mission(spec, NAV, args.start, cfg)
+    hook = CostHook(args.sample_s)
+    mission.hooks.append(hook)
+    outcome = mission.run()
+    stats = outcome.estimator.stats()
+    upd, scan = np.array(stats.isam_update_ms), np.array(stats.scan_ms)
+    hook.samples.append(_sample(outcome.results["sim_time_s"], outcome.estimator, psutil.Process()))
+    rows = tenths(hook.samples, upd, scan, outcome.results["sim_time_s"])
+    res = outcome.results
+    print(
+        f"commit {git_commit()}  world {spec.name} ({spec.description})  start {args.start}  "
+        f"seed {args.seed}  sim {res['sim_time_s']:.1f} s  wall {res['wall_time_s']:.1f} s  "
+        f"RTF {res['real_time_factor']:.2f}  reason {res['reason']}"
+    )
+    print_table(rows)
+    settled = next((s for s in hook.samples if s.t >= SETTLE_S), None)
+    last = hook.samples[-1]
+    if settled is not None:
+        growth = 100.0 * (last.rss_mb / settled.rss_mb - 1.0)
+        print(
+            f"RSS {settled.rss_mb:.1f} MB at {settled.t:.0f} s -> {last.rss_mb:.1f} MB "
+            f"at {last.t:.0f} s: {growth:+.1f} %"
+        )
+    slam = res["slam"]
+    print(
+        f"ATE fused {slam['ate_fused_m']} m, online {slam.get('ate_online_m')} m, odometry "
+        f"{slam['ate_odometry_m']} m; loop closures {slam['loop_closures']}; coverage "
+        f"{res['coverage']}; collisions {res['collisions']}; distance {res['distance_m']} m; "
+        f"nav {res.get('nav_stats')}"
+    )
+    if args.json is not None:
+        args.json.write_text(json.dumps({"rows": rows, "results": res}, indent=1, default=str))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
