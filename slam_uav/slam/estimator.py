@@ -55,6 +55,7 @@ from slam_uav.slam.health import HealthInputs, nis_of
 from slam_uav.slam.initializer import InitialAlignment
 from slam_uav.slam.loop_closer import LoopCloser
 from slam_uav.slam.loop_closure import ScanStore
+from slam_uav.slam.map_keyframes import MapKeyframes
 from slam_uav.slam.mapping import MapBuilder
 from slam_uav.slam.outputs import (
     EstimatorStats,
@@ -120,8 +121,17 @@ class Estimator:
         self._ranges = RangeAssociation(s, self.anchors, tag)
         self._fixes = TrilaterationFixes(self.anchors)
         self._alignment = WorldAlignment(s, self.anchors, tag)
-        window = s.graph.relinearize_window_keyframes
-        self._graph = PoseGraph(s.graph, self.anchors, relinearize_window=window or None)
+        g = s.graph
+        self._graph = PoseGraph(
+            g,
+            self.anchors,
+            relinearize_window=g.relinearize_window_keyframes or None,
+            window_keyframes=g.window_keyframes or None,
+            retire_batch_keyframes=g.retire_batch_keyframes,
+        )
+        self._map_keyframes = MapKeyframes(
+            s.map_keyframe_spacing_m, math.radians(s.map_keyframe_angle_deg)
+        )
         self._uncertainty = PoseUncertainty()
         self._loops = LoopCloser(s.loop_closure)
         self._mapper = MapBuilder(cfg.grid)
@@ -223,7 +233,16 @@ class Estimator:
             index, kfs[index].t, self._graph, self._scans
         ):
             self._maybe_rebuild(index, force_check=True)
+        self._thin_retired()
         self._maybe_rebuild(index)
+
+    def _thin_retired(self) -> None:
+        """Drop the scans of the keyframes that left the graph where the map already has a
+        view (:class:`~slam_uav.slam.map_keyframes.MapKeyframes`)."""
+        for i in self._graph.take_retired():
+            if not self._map_keyframes.keep(self._graph.pose(i)):
+                self._scans.discard(i)
+                self._mapper.forget(i)
 
     def _attach_ranges(self, newest: int) -> None:
         """Hand the ranges taken up to keyframe ``newest`` to the range association, with
@@ -300,7 +319,8 @@ class Estimator:
         if threshold_m is None:
             threshold_m = self.cfg.slam.rebuild_threshold_m
         indices, poses = self._graph.indices, self._graph.poses()
-        self._mapper.rebuild_if_shifted(indices, poses, self._scans, threshold_m)
+        kept = self._scans.stored(indices)  # the rebuild's scans: the map's, not every one
+        self._mapper.rebuild_if_shifted(indices[kept], poses[kept], self._scans, threshold_m)
 
     def finish(self) -> None:
         """End of the run: align with the world now if that has not happened yet (a short run)

@@ -1,6 +1,7 @@
 """GTSAM iSAM2 pose graph: Pose2 keyframes, odometry, UWB range and loop-closure factors.
 
-This is the only module of the package that imports ``gtsam``.
+This module and :mod:`~slam_uav.slam.graph_window` (the bounded graph's marginalisation) are
+the only ones of the package that import ``gtsam``.
 
 Frames and states
 -----------------
@@ -31,6 +32,15 @@ Solvers
 per state type: see ``_isam_params``). :meth:`PoseGraph.smoothed` is a batch
 Levenberg-Marquardt over every factor (:func:`levenberg_marquardt`, driven from Python because
 GTSAM's C++ optimizer is ~10x slower with Python ``CustomFactor`` callbacks on this build).
+
+Bounded mode
+------------
+With ``window_keyframes`` set, once iSAM2 holds more than ``window_keyframes +
+retire_batch_keyframes`` keyframes the oldest are retired in one step (:meth:`PoseGraph.update`,
+:mod:`~slam_uav.slam.graph_window`): marginalised out of a fresh iSAM2 that keeps the newest
+``window_keyframes``, their poses archived. Every query (:meth:`~PoseGraph.pose`,
+:meth:`~PoseGraph.poses`, :attr:`~PoseGraph.indices`, ...) still covers every keyframe; a graph
+that never outgrows the bound is exactly the unbounded one.
 """
 
 from __future__ import annotations
@@ -44,6 +54,7 @@ import numpy as np
 from gtsam.symbol_shorthand import B, S, X
 
 from slam_uav.config import FactorGraphConfig
+from slam_uav.slam.graph_window import KeyframeArchive, marginalize
 
 __all__ = [
     "GraphSize",
@@ -216,6 +227,10 @@ class PoseGraph:
     keyframe re-eliminates the Bayes tree from that keyframe up to the root, and once that is
     65 % of the variables iSAM2 falls back to a batch step that relinearises every factor: a
     spike of O(K) Python range-factor calls. :meth:`smoothed` relinearises everything anyway.
+
+    ``window_keyframes`` (``None`` = unbounded) and ``retire_batch_keyframes`` bound the
+    graph (module docstring, "Bounded mode"): iSAM2 then holds between ``window_keyframes``
+    and ``window_keyframes + retire_batch_keyframes`` keyframes, whatever the mission's length.
     """
 
     def __init__(
@@ -226,6 +241,8 @@ class PoseGraph:
         estimate_range_scale: bool = False,
         range_scale_prior_sigma: float = 0.05,
         relinearize_window: int | None = None,
+        window_keyframes: int | None = None,
+        retire_batch_keyframes: int = 100,
     ) -> None:
         self.cfg = cfg
         self._anchors = {int(j): np.asarray(a, dtype=float).reshape(3) for j, a in anchors.items()}
@@ -255,7 +272,16 @@ class PoseGraph:
         if relinearize_window is not None and relinearize_window < 1:
             raise ValueError("relinearize_window must be >= 1 keyframe (or None)")
         self._relin_window = relinearize_window
-        self._order: list[int] = []  # keyframe indices in insertion (= index) order
+        if window_keyframes is not None and window_keyframes < 2:
+            raise ValueError("window_keyframes must be >= 2 keyframes (or None)")
+        if retire_batch_keyframes < 1:
+            raise ValueError("retire_batch_keyframes must be >= 1")
+        self._window, self._retire_batch = window_keyframes, retire_batch_keyframes
+        self._archive = KeyframeArchive()  # retired keyframes, poses frozen
+        self._retired_new: list[int] = []  # retired since the last take_retired()
+        self._range_count = 0
+        self.rebase_ms: list[float] = []  # wall time of each retirement step (in update_ms)
+        self._order: list[int] = []  # iSAM2's keyframe indices in insertion (= index) order
         self._frozen = gtsam.KeyList()  # keys whose linearisation point is frozen
         self._num_frozen = 0
         self.update_ms: list[float] = []
@@ -265,25 +291,37 @@ class PoseGraph:
 
     @property
     def num_keyframes(self) -> int:
-        return len(self._times)
+        """Keyframes added so far (in iSAM2 and retired)."""
+        return len(self._times) + len(self._archive)
 
     @property
     def num_ranges(self) -> int:
-        return len(self._ranges)
+        """Range factors added so far (in iSAM2 and retired)."""
+        return self._range_count
 
     def size(self) -> GraphSize:
         """The graph's size now (:class:`GraphSize`)."""
         factors = self._isam.getFactorsUnsafe().nrFactors() + self._new_factors.nrFactors()
-        return GraphSize(self.num_keyframes, self.num_keyframes, int(factors))
+        return GraphSize(self.num_keyframes, len(self._order), int(factors))
+
+    def take_retired(self) -> list[int]:
+        """Keyframes retired from iSAM2 since the last call, in index order (then forgotten)."""
+        out, self._retired_new = self._retired_new, []
+        return out
+
+    def is_retired(self, index: int) -> bool:
+        """Keyframe ``index`` has left iSAM2 (its pose is frozen)."""
+        return index in self._archive
 
     @property
     def indices(self) -> np.ndarray:
-        """Keyframe indices in increasing order."""
-        return np.array(sorted(self._times), dtype=int)
+        """Keyframe indices in increasing order (retired ones first)."""
+        return np.concatenate([self._archive.indices, np.array(self._order, dtype=np.int64)])
 
     def times(self) -> np.ndarray:
         """Keyframe times (s) in index order."""
-        return np.array([self._times[i] for i in sorted(self._times)], dtype=float)
+        live = np.array([self._times[i] for i in self._order], dtype=float)
+        return np.concatenate([self._archive.times, live])
 
     def odometry_sigmas(self, delta_xy_yaw: np.ndarray) -> np.ndarray:
         """Default between-factor sigmas ``(m, m, rad)`` for a step: base + per-metre growth."""
@@ -351,7 +389,7 @@ class PoseGraph:
         tag mounting offset plus any motion since the keyframe.
         """
         if index not in self._times:
-            raise KeyError(f"keyframe {index} does not exist")
+            raise KeyError(f"keyframe {index} does not exist (or is retired)")
         anchor_id = int(anchor_id)
         if anchor_id not in self._anchors:
             raise KeyError(f"unknown anchor {anchor_id}")
@@ -368,6 +406,7 @@ class PoseGraph:
         )
         self._add(factor)
         self._ranges.append(_RangeRecord(index, anchor_id, float(range_m), factor))
+        self._range_count += 1
 
     def add_loop_closure(
         self,
@@ -380,15 +419,29 @@ class PoseGraph:
 
         ``sigmas`` default to the loop-closure-free odometry model of the config; the robust
         kernel is ``cfg.robust_kernel`` (a wrong closure is downweighted, not trusted).
+
+        When one of the two is retired, the closure becomes a prior on the other at the
+        retired keyframe's archived pose composed with the measurement (the map is taken as
+        known); both retired: ``ValueError``.
         """
         for k in (i, j):
-            if k not in self._times:
+            if k not in self._times and k not in self._archive:
                 raise KeyError(f"keyframe {k} does not exist")
         if sigmas is None:
             sigmas = self.odometry_sigmas(delta_xy_yaw)
         base = gtsam.noiseModel.Diagonal.Sigmas(np.asarray(sigmas, dtype=float))
         noise = robust_noise(base, self.cfg.robust_kernel, self.cfg.robust_k)
-        self._add(gtsam.BetweenFactorPose2(X(i), X(j), _pose(delta_xy_yaw), noise))
+        delta = _pose(delta_xy_yaw)
+        if i in self._archive and j in self._archive:
+            raise ValueError(f"keyframes {i} and {j} are both retired")
+        if i in self._archive:
+            at = _pose(self._archive.pose(i)).compose(delta)
+            self._add(gtsam.PriorFactorPose2(X(j), at, noise))
+        elif j in self._archive:
+            at = _pose(self._archive.pose(j)).compose(delta.inverse())
+            self._add(gtsam.PriorFactorPose2(X(i), at, noise))
+        else:
+            self._add(gtsam.BetweenFactorPose2(X(i), X(j), delta, noise))
 
     # ------------------------------------------------------------------ solving
 
@@ -409,9 +462,30 @@ class PoseGraph:
         self._pending.clear()
         self._smoothed = None
         self._pose_cache.clear()
+        if self._window is not None and len(self._order) > self._window + self._retire_batch:
+            self._retire(len(self._order) - self._window)
         ms = (time.perf_counter() - start) * 1e3
         self.update_ms.append(ms)
         return ms
+
+    def _retire(self, count: int) -> None:
+        """Retire the ``count`` oldest keyframes of iSAM2 (module docstring, "Bounded mode"):
+        marginalise them at the current estimate into a fresh iSAM2 of the rest."""
+        start = time.perf_counter()
+        gone, self._order = self._order[:count], self._order[count:]
+        estimate = self._isam.calculateEstimate()
+        reduced = marginalize(self._all, estimate, [X(i) for i in gone])
+        for i in gone:
+            self._archive.add(i, self._times.pop(i), _array(estimate.atPose2(X(i))))
+            estimate.erase(X(i))
+        self._all = reduced.graph()
+        self._isam = gtsam.ISAM2(_isam_params(self.cfg))
+        self._frozen, self._num_frozen = gtsam.KeyList(), 0
+        self.last_result = self._isam.update(self._all, estimate, self._update_params())
+        first = self._order[0]
+        self._ranges = [r for r in self._ranges if r.index >= first]
+        self._retired_new.extend(gone)
+        self.rebase_ms.append((time.perf_counter() - start) * 1e3)
 
     def pose(self, index: int) -> np.ndarray:
         """Current estimate of keyframe ``index`` ``(x m, y m, yaw rad)``, world frame.
@@ -420,6 +494,8 @@ class PoseGraph:
         """
         if index in self._pending:
             return self._pending[index].copy()
+        if index in self._archive:
+            return self._archive.pose(index)
         if index not in self._times:
             raise KeyError(f"keyframe {index} does not exist")
         # the flight controller asks for the newest keyframe at 120 Hz; iSAM2 changes only
@@ -430,7 +506,8 @@ class PoseGraph:
         return cached.copy()
 
     def poses(self) -> np.ndarray:
-        """All keyframe estimates ``(K, 3)`` in index order (the iSAM2 estimate)."""
+        """All keyframe estimates ``(K, 3)`` in index order (the iSAM2 estimate; retired
+        keyframes at their archived poses)."""
         return self._poses_from(self._current_values())
 
     def covariance(self, index: int, frame: str = "world") -> np.ndarray:
@@ -438,7 +515,8 @@ class PoseGraph:
 
         GTSAM returns it in the keyframe's body axes (its tangent). ``frame="world"`` rotates
         the position block into world x, y (``A @ P @ A.T`` with ``A = diag(R(yaw), 1)``);
-        ``frame="body"`` returns GTSAM's matrix. Only for keyframes already updated.
+        ``frame="body"`` returns GTSAM's matrix. Only for keyframes already updated and still
+        in iSAM2.
         """
         if index in self._pending or index not in self._times:
             raise KeyError(f"keyframe {index} has no marginal yet (call update first)")
@@ -457,6 +535,7 @@ class PoseGraph:
 
         Returns the smoothed poses ``(K, 3)`` in index order; the solution is kept for
         :meth:`range_bias`, :meth:`residuals` and :meth:`total_error` with ``smoothed=True``.
+        In bounded mode it smooths what iSAM2 holds (retired keyframes stay archived).
         """
         self._smoothed = levenberg_marquardt(self._all, self._current_values(), max_iterations)
         return self._poses_from(self._smoothed)
@@ -560,7 +639,8 @@ class PoseGraph:
         return self._current_values()
 
     def _poses_from(self, values: gtsam.Values) -> np.ndarray:
-        return np.array([_array(values.atPose2(X(i))) for i in sorted(self._times)]).reshape(-1, 3)
+        live = np.array([_array(values.atPose2(X(i))) for i in self._order]).reshape(-1, 3)
+        return np.vstack([self._archive.poses, live])
 
 
 def levenberg_marquardt(

@@ -44,7 +44,8 @@ class LoopCloser:
         if not near.any():
             return False
         cov = graph.covariance(index)
-        candidates = find_candidates(index, current, cov, poses, lc)
+        # only keyframes that kept their scan (a revisit's retired keyframes drop theirs)
+        candidates = [c for c in find_candidates(index, current, cov, poses, lc) if c in scans]
         if not candidates:
             return False
         self._last_t = t

@@ -134,6 +134,15 @@ class ScanStore:
     def __contains__(self, index: object) -> bool:
         return index in self._scans
 
+    def discard(self, index: int) -> None:
+        """Forget keyframe ``index``'s scan (no error when there is none)."""
+        self._scans.pop(int(index), None)
+
+    def stored(self, indices: np.ndarray) -> np.ndarray:
+        """Boolean mask: which of keyframe ``indices`` have a stored scan."""
+        keys = np.fromiter(self._scans, dtype=np.int64, count=len(self._scans))
+        return np.isin(np.asarray(indices, dtype=np.int64), keys)
+
     def __len__(self) -> int:
         return len(self._scans)
 

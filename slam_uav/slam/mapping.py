@@ -36,6 +36,10 @@ class MapBuilder:
         """Remember the pose a keyframe's scan was integrated at (for the rebuild test)."""
         self._integrated[index] = np.asarray(pose_world, dtype=float).copy()
 
+    def forget(self, index: int) -> None:
+        """Drop keyframe ``index``'s integration pose (its scan is no longer kept)."""
+        self._integrated.pop(int(index), None)
+
     def max_shift_m(self, indices: np.ndarray, poses: np.ndarray) -> float:
         """Largest move of an integrated keyframe between its integration pose and ``poses``."""
         used = np.array(
