@@ -65,7 +65,15 @@ class CostHook:
         if out.t < self._next_t or vehicle.estimator is None:
             return
         self._next_t = out.t + self.period_s
-        self.samples.append(_sample(out.t, vehicle.estimator, self._proc))
+        sample = _sample(out.t, vehicle.estimator, self._proc)
+        self.samples.append(sample)
+        if len(self.samples) % max(1, round(300.0 / self.period_s)) == 0:  # progress, stderr
+            print(
+                f"t {sample.t:.0f} s: {sample.keyframes} keyframes ({sample.graph_keyframes} in "
+                f"iSAM2), {sample.factors} factors, RSS {sample.rss_mb:.0f} MB",
+                file=sys.stderr,
+                flush=True,
+            )
 
     def finish(self, results) -> None:
         pass

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 import time
+from array import array
 from dataclasses import dataclass
 
 import numpy as np
@@ -137,7 +138,7 @@ class Estimator:
         self._mapper = MapBuilder(cfg.grid)
         self._scans = ScanStore()
         self._online = PoseTrack()  # each keyframe right after its own update, world frame
-        self._scan_ms: list[float] = []
+        self._scan_ms = array("d")  # per scan, ms (8 bytes each: a mission holds 144 k/h)
         self._scan_count = 0
         self._latest_t = 0.0
         self._last_scan: LidarScan | None = None

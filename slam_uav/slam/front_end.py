@@ -18,7 +18,6 @@ Frames: the odometry frame is KISS-ICP's (metres, radians, REP-103); body poses 
 
 from __future__ import annotations
 
-import bisect
 import itertools
 import math
 from collections import deque
@@ -71,28 +70,50 @@ class _ImuSnapshot:
 
 
 class PoseTrack:
-    """Timed body poses ``(x m, y m, yaw rad)`` in time order (the frame is the owner's)."""
+    """Timed body poses ``(x m, y m, yaw rad)`` in time order (the frame is the owner's).
+
+    Kept in numpy arrays that double when full (32 bytes a pose): the odometry track holds
+    every scan of the mission (40 Hz), which as Python lists of arrays cost ~150 bytes each.
+    ``times_s`` (N,) and ``poses`` (N, 3) are read-only views.
+    """
 
     def __init__(self) -> None:
-        self.times_s: list[float] = []
-        self.poses: list[np.ndarray] = []  # (3,) each
+        self._t = np.zeros(256)
+        self._pose = np.zeros((256, 3))
+        self._n = 0
 
     def append(self, t: float, pose: np.ndarray) -> None:
-        self.times_s.append(t)
-        self.poses.append(pose)
+        if self._n == len(self._t):
+            self._t = np.concatenate((self._t, np.zeros(self._n)))
+            self._pose = np.concatenate((self._pose, np.zeros((self._n, 3))))
+        self._t[self._n] = t
+        self._pose[self._n] = pose
+        self._n += 1
+
+    @property
+    def times_s(self) -> np.ndarray:
+        view = self._t[: self._n]
+        view.flags.writeable = False
+        return view
+
+    @property
+    def poses(self) -> np.ndarray:
+        view = self._pose[: self._n]
+        view.flags.writeable = False
+        return view
 
     def __len__(self) -> int:
-        return len(self.times_s)
+        return self._n
 
     def at(self, t: float) -> np.ndarray:
         """Body pose at time ``t`` s, interpolated between the samples."""
-        ts = self.times_s
-        i = bisect.bisect_left(ts, t)  # a list: np.searchsorted would copy it every call
+        ts = self._t[: self._n]
+        i = int(np.searchsorted(ts, t, side="left"))  # a view: no copy
         if i <= 0:
-            return self.poses[0]
-        if i >= len(ts):
-            return self.poses[-1]
-        a, b = self.poses[i - 1], self.poses[i]
+            return self._pose[0].copy()
+        if i >= self._n:
+            return self._pose[self._n - 1].copy()
+        a, b = self._pose[i - 1].copy(), self._pose[i].copy()
         w = (t - ts[i - 1]) / max(ts[i] - ts[i - 1], 1e-9)
         d = se2.between(a, b)
         return se2.compose(a, w * d)
