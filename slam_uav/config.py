@@ -321,22 +321,6 @@ class FactorGraphConfig(Section):
         le=1000000,
         description="keyframes older than this are not relinearised (bounds update spikes); 0 off",
     )
-    # The bound of a long mission's graph (slam/graph_window.py; the live estimator's graph,
-    # not the replay's, which smooths its whole graph offline). 200 keyframes are about 80 s
-    # of flight (2.5 keyframes/s): UWB ranges pin the position within seconds, so a keyframe
-    # that old no longer moves when newer evidence comes (the archived pose is final), and a
-    # loop closure inside the window re-eliminates at most 300 keyframes. Retiring 100 at a
-    # time puts the retirement step (a batch step over the window) on one update in 100,
-    # beyond the p95, and no mission under 300 keyframes (about two minutes) ever retires one.
-    window_keyframes: int = Field(
-        200,
-        ge=0,
-        le=1000000,
-        description="keyframes iSAM2 keeps once the graph outgrows the bound; 0: unbounded",
-    )
-    retire_batch_keyframes: int = Field(
-        100, ge=1, le=1000000, description="keyframes retired at a time beyond the window"
-    )
     prior_sigma_xy_m: float = Field(0.5, gt=0.0, le=100.0)
     prior_sigma_yaw_rad: float = Field(0.3, gt=0.0, le=10.0)
 
@@ -471,6 +455,22 @@ class SlamConfig(Section):
         ge=0.0,
         le=100.0,
         description="drop ranges this many combined sigmas from the prediction (0: keep all)",
+    )
+    # The bound of the live estimator's graph (slam/graph_window.py; the replay smooths its
+    # whole graph offline). 200 keyframes are about 80 s of flight (2.5 keyframes/s): UWB
+    # ranges pin the position within seconds, so a keyframe that old no longer moves when
+    # newer evidence comes (the archived pose is final), and a loop closure inside the window
+    # re-eliminates at most 300 keyframes. Retiring 100 at a
+    # time puts the retirement step (a batch step over the window) on one update in 100,
+    # beyond the p95, and no mission under 300 keyframes (about two minutes) ever retires one.
+    graph_window_keyframes: int = Field(
+        200,
+        ge=0,
+        le=1000000,
+        description="keyframes iSAM2 keeps once the graph outgrows the bound; 0: unbounded",
+    )
+    graph_retire_batch_keyframes: int = Field(
+        100, ge=1, le=1000000, description="keyframes retired at a time beyond the window"
     )
     # Retired keyframes keep their scans (for the grid's rebuild and loop closures) only
     # where the map has none yet: a revisit adds no scan, so the stored scans grow with the

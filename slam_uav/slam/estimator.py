@@ -127,8 +127,8 @@ class Estimator:
             g,
             self.anchors,
             relinearize_window=g.relinearize_window_keyframes or None,
-            window_keyframes=g.window_keyframes or None,
-            retire_batch_keyframes=g.retire_batch_keyframes,
+            window_keyframes=s.graph_window_keyframes or None,
+            retire_batch_keyframes=s.graph_retire_batch_keyframes,
         )
         self._map_keyframes = MapKeyframes(
             s.map_keyframe_spacing_m, math.radians(s.map_keyframe_angle_deg)
