@@ -52,9 +52,13 @@ class Sample:
 
 @dataclass
 class CostHook:
-    """A mission hook: samples the estimator's counters every ``period_s`` of sim time."""
+    """A mission hook: samples the estimator's counters every ``period_s`` of sim time; every
+    300 s it prints progress and (with ``partial``) writes the tenths of ``duration_s``
+    completed so far to that file, so a run cut short still reports."""
 
     period_s: float
+    duration_s: float
+    partial: Path | None = None
     samples: list[Sample] = field(default_factory=list)
     _next_t: float = 0.0
 
@@ -68,6 +72,7 @@ class CostHook:
         sample = _sample(out.t, vehicle.estimator, self._proc)
         self.samples.append(sample)
         if len(self.samples) % max(1, round(300.0 / self.period_s)) == 0:  # progress, stderr
+            self._write_partial(vehicle.estimator)
             print(
                 f"t {sample.t:.0f} s: {sample.keyframes} keyframes ({sample.graph_keyframes} in "
                 f"iSAM2), {sample.factors} factors, RSS {sample.rss_mb:.0f} MB",
@@ -77,6 +82,15 @@ class CostHook:
 
     def finish(self, results) -> None:
         pass
+
+    def _write_partial(self, est) -> None:
+        if self.partial is None:
+            return
+        stats = est.stats()
+        upd, scan = np.array(stats.isam_update_ms), np.array(stats.scan_ms)
+        rows = tenths(self.samples, upd, scan, self.duration_s)
+        done = [r for r in rows if r["t_end_s"] >= r["tenth"] * self.duration_s / 10 - 1e-6]
+        self.partial.write_text(json.dumps({"t_s": self.samples[-1].t, "rows": done}, indent=1))
 
 
 def _sample(t: float, est, proc) -> Sample:
@@ -166,7 +180,8 @@ def main() -> int:
     ]
     cfg = load_config(None, overrides)
     mission = Mission(spec, NAV, args.start, cfg)
-    hook = CostHook(args.sample_s)
+    partial = None if args.json is None else args.json.with_suffix(".partial.json")
+    hook = CostHook(args.sample_s, args.duration, partial)
     mission.hooks.append(hook)
     outcome = mission.run()
     stats = outcome.estimator.stats()

@@ -398,7 +398,10 @@ class Estimator:
 
     def keyframe_points(self, index: int) -> np.ndarray:
         """Keyframe ``index``'s stored scan, the returns the grid is rebuilt from: (N, 2) body
-        frame (levelled), m, downsampled."""
+        frame (levelled), m, downsampled; (0, 2) once a retired keyframe dropped it (the map
+        had that view, :class:`~slam_uav.slam.map_keyframes.MapKeyframes`)."""
+        if index not in self._scans and self._graph.is_retired(index):
+            return np.zeros((0, 2), dtype=np.float32)
         return self._scans.get(index).points_xy
 
     def loop_edges(self) -> list[tuple[int, int]]:
