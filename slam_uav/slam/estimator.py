@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 import time
+from array import array
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,12 +50,13 @@ from slam_uav.slam.alignment import (
     horizontal_sigma,
     prior_sigmas,
 )
-from slam_uav.slam.factor_graph import PoseGraph
+from slam_uav.slam.factor_graph import GraphSize, PoseGraph
 from slam_uav.slam.front_end import FrontEnd, PoseTrack, ScanStep
 from slam_uav.slam.health import HealthInputs, nis_of
 from slam_uav.slam.initializer import InitialAlignment
 from slam_uav.slam.loop_closer import LoopCloser
 from slam_uav.slam.loop_closure import ScanStore
+from slam_uav.slam.map_keyframes import MapKeyframes
 from slam_uav.slam.mapping import MapBuilder
 from slam_uav.slam.outputs import (
     EstimatorStats,
@@ -127,14 +129,23 @@ class Estimator:
         self._fixes = TrilaterationFixes(self.anchors)
         self._aid = UwbBlackoutAid(self.anchors, tag, s.graph.range_sigma_m, s.range_gate_sigmas)
         self._alignment = WorldAlignment(s, self.anchors, tag)
-        window = s.graph.relinearize_window_keyframes
-        self._graph = PoseGraph(s.graph, self.anchors, relinearize_window=window or None)
+        g = s.graph
+        self._graph = PoseGraph(
+            g,
+            self.anchors,
+            relinearize_window=g.relinearize_window_keyframes or None,
+            window_keyframes=s.graph_window_keyframes or None,
+            retire_batch_keyframes=s.graph_retire_batch_keyframes,
+        )
+        self._map_keyframes = MapKeyframes(
+            s.map_keyframe_spacing_m, math.radians(s.map_keyframe_angle_deg)
+        )
         self._uncertainty = PoseUncertainty()
         self._loops = LoopCloser(s.loop_closure)
         self._mapper = MapBuilder(cfg.grid)
         self._scans = ScanStore()
         self._online = PoseTrack()  # each keyframe right after its own update, world frame
-        self._scan_ms: list[float] = []
+        self._scan_ms = array("d")  # per scan, ms (8 bytes each: a mission holds 144 k/h)
         self._scan_count = 0
         self._latest_t = 0.0
         self._last_scan: LidarScan | None = None
@@ -249,7 +260,16 @@ class Estimator:
             index, kfs[index].t, self._graph, self._scans
         ):
             self._maybe_rebuild(index, force_check=True)
+        self._thin_retired()
         self._maybe_rebuild(index)
+
+    def _thin_retired(self) -> None:
+        """Drop the scans of the keyframes that left the graph where the map already has a
+        view (:class:`~slam_uav.slam.map_keyframes.MapKeyframes`)."""
+        for i in self._graph.take_retired():
+            if not self._map_keyframes.keep(self._graph.pose(i)):
+                self._scans.discard(i)
+                self._mapper.forget(i)
 
     def _attach_ranges(self, newest: int) -> None:
         """Hand the ranges taken up to keyframe ``newest`` to the range association, with
@@ -326,7 +346,8 @@ class Estimator:
         if threshold_m is None:
             threshold_m = self.cfg.slam.rebuild_threshold_m
         indices, poses = self._graph.indices, self._graph.poses()
-        self._mapper.rebuild_if_shifted(indices, poses, self._scans, threshold_m)
+        kept = self._scans.stored(indices)  # the rebuild's scans: the map's, not every one
+        self._mapper.rebuild_if_shifted(indices[kept], poses[kept], self._scans, threshold_m)
 
     def finish(self) -> None:
         """End of the run: align with the world now if that has not happened yet (a short run)
@@ -403,7 +424,10 @@ class Estimator:
 
     def keyframe_points(self, index: int) -> np.ndarray:
         """Keyframe ``index``'s stored scan, the returns the grid is rebuilt from: (N, 2) body
-        frame (levelled), m, downsampled."""
+        frame (levelled), m, downsampled; (0, 2) once a retired keyframe dropped it (the map
+        had that view, :class:`~slam_uav.slam.map_keyframes.MapKeyframes`)."""
+        if index not in self._scans and self._graph.is_retired(index):
+            return np.zeros((0, 2), dtype=np.float32)
         return self._scans.get(index).points_xy
 
     def loop_edges(self) -> list[tuple[int, int]]:
@@ -484,6 +508,20 @@ class Estimator:
         """The single-epoch trilateration fixes of the tag, world frame."""
         xy = np.array(self._fixes.xy).reshape(-1, 2)
         return TagFixes(np.array(self._fixes.times_s), xy)
+
+    def graph_size(self) -> GraphSize:
+        """The pose graph's size now (keyframes, those still in iSAM2, factors)."""
+        return self._graph.size()
+
+    @property
+    def isam_update_count(self) -> int:
+        """iSAM2 updates so far (``stats().isam_update_ms`` without copying it)."""
+        return len(self._graph.update_ms)
+
+    @property
+    def scan_count(self) -> int:
+        """Scans processed so far (``stats().scan_ms`` without copying it)."""
+        return len(self._scan_ms)
 
     def stats(self) -> EstimatorStats:
         """Counts and timings so far."""
