@@ -151,6 +151,7 @@ class FrontEnd:
         self.path_m = 0.0  # odometry path length flown, m
         self.last_odom: np.ndarray | None = None  # newest scan's body pose, odometry frame
         self._last_imu_t: float | None = None
+        self._last_scan_t: float | None = None  # the newest registered scan's time, s
         self._att_yaw_at_scan = 0.0
         self._motion_xy_at_scan = np.zeros(2)
         self._snapshots: deque[_ImuSnapshot] = deque()  # IMU samples since the last scan's
@@ -177,7 +178,8 @@ class FrontEnd:
     def _in_blackout(self, t: float) -> bool:
         """No scan came for ``slam.blackout_aid_after_s`` before ``t`` (after the first)."""
         after = self._blackout_after_s
-        return after > 0 and len(self.track) > 0 and t - self.track.times_s[-1] >= after
+        last = self._last_scan_t
+        return after > 0 and last is not None and t - last >= after
 
     def _drag_update(self, imu: ImuSample, rot: np.ndarray, yaw: float) -> None:
         """The rotor-drag velocity of this IMU sample into the motion filter
@@ -233,6 +235,7 @@ class FrontEnd:
         sensor_pose = self._odometry.register(pts, self._predicted_sensor_delta(motion_xy, yaw))
         body = se2.compose(sensor_pose, se2.inverse(self._mount))
         self.track.append(scan.t, body)
+        self._last_scan_t = scan.t
         if self.last_odom is not None:
             self.path_m += float(np.hypot(*(body[:2] - self.last_odom[:2])))
         self.last_odom = body
