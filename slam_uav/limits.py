@@ -34,6 +34,24 @@ The numbers, and why:
   YAML or TOML file once YAML aliases are expanded, counted before it is validated: a
   "billion laughs" document of a few hundred bytes otherwise takes hours to validate. A world
   spec of 10,000 walls holds about 100,000.
+* :data:`MAX_SCAN_BEAMS` (10,000): the beams of one 2D LIDAR scan (a bag's LaserScan, a CARMEN
+  laser line), checked from the beam count before the ranges are parsed. Real planar scanners
+  have 180 (the SICK LMS of the SLAM benchmark) to 8,400 (a Pepperl+Fuchs R2000 at 0.042°).
+* :data:`MAX_LOG_BEAMS` (1e8, 800 MB of float64 ranges): the beams of a whole 2D LIDAR log,
+  counted as the scans are read (each scan is at most :data:`MAX_SCAN_BEAMS`, so the count stops
+  a log before it holds more). The Intel log holds 2.5e6; an hour of a 1,081-beam scanner at
+  25 Hz, 9.7e7.
+* :data:`MAX_LOG_RECORDS` (5e6): the scans, odometry poses or relations of one log, checked from
+  a bag's index before anything is read and as a text log's lines are counted: the odometry
+  alone is kept as four float64 a pose (160 MB at the limit). The Intel bag holds 26,915
+  odometry messages; 5e6 is 14 h of 100 Hz odometry.
+* :data:`MAX_LOG_LINE_CHARS` (1e6): one line of a text log (CARMEN, relations), read with a
+  bounded ``readline``: a ROBOTLASER1 line of :data:`MAX_SCAN_BEAMS` ranges and as many
+  remissions takes ~250,000 characters; a file of one endless line (a gzip bomb without a
+  newline) is refused after 1 MB instead of being read whole.
+* :data:`MAX_STAMP_S` (1e10 s, the year 2286 in Unix time): the magnitude of a log's stamps
+  (scans, odometry, relations). float64 keeps 2 µs at 1e10 s (the relations match scan stamps
+  within microseconds); at 1e16 s two stamps a second apart are the same number.
 """
 
 from __future__ import annotations
@@ -51,6 +69,11 @@ MAX_IMAGE_PIXELS = 40_000_000
 MIN_MAP_RESOLUTION_M = 0.001
 MAX_CONTOUR_VERTICES = 2_000
 MAX_DOCUMENT_VALUES = 1_000_000
+MAX_SCAN_BEAMS = 10_000
+MAX_LOG_BEAMS = 100_000_000
+MAX_LOG_RECORDS = 5_000_000
+MAX_LOG_LINE_CHARS = 1_000_000
+MAX_STAMP_S = 1e10
 
 
 def coordinate_problem(values: Iterable[float]) -> str | None:
@@ -126,3 +149,27 @@ def check_document_size(data: Any, what: str, limit: int = MAX_DOCUMENT_VALUES) 
                 "slam_uav/limits.py)"
             )
         stack.extend(children)
+
+
+def check_scan_beams(n: int, what: str) -> None:
+    """:class:`UserError` when a scan of ``n`` beams is beyond :data:`MAX_SCAN_BEAMS`."""
+    if n > MAX_SCAN_BEAMS:
+        raise UserError(
+            f"{what} has {n:,} beams, more than {MAX_SCAN_BEAMS:,} (limit, see slam_uav/limits.py)"
+        )
+
+
+def check_log_count(count: int, limit: int, unit: str, what: str) -> None:
+    """:class:`UserError` when ``count`` ``unit`` (e.g. "beams", "records") of a log are beyond
+    ``limit`` (:data:`MAX_LOG_BEAMS`, :data:`MAX_LOG_RECORDS`)."""
+    if count > limit:
+        raise UserError(f"{what} holds more than {limit:,} {unit} (limit, see slam_uav/limits.py)")
+
+
+def stamp_problem(t_s: float) -> str | None:
+    """Why ``t_s`` is not a log's stamp (finite, within :data:`MAX_STAMP_S`), or None."""
+    if not math.isfinite(t_s):
+        return f"non-finite stamp {t_s}"
+    if abs(t_s) > MAX_STAMP_S:
+        return f"stamp {t_s:g} s is beyond {MAX_STAMP_S:g} s (limit, see slam_uav/limits.py)"
+    return None

@@ -14,10 +14,14 @@ logs).
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from slam_uav.errors import UserError
+from slam_uav.limits import MAX_COORDINATE_M, coordinate_problem, stamp_problem
 from slam_uav.types import LidarScan
 
 
@@ -66,3 +70,76 @@ class Relations:
 
     def __len__(self) -> int:
         return int(self.t1.size)
+
+
+_ANGLE_SLACK_RAD = 1e-3
+"""How far past a full turn a scan's beams may reach (a 361-beam scan at 1° ends at 360°)."""
+
+
+def scan_problem(scan: LidarScan) -> str | None:
+    """Why ``scan`` is not a usable 2D scan, or None: its stamp (:func:`stamp_problem`), its
+    angles (finite; the beams span at most a turn, with a non-zero increment), its range
+    bounds (``0 <= range_min < range_max``) and its finite ranges (within
+    :data:`~slam_uav.limits.MAX_COORDINATE_M`)."""
+    if problem := stamp_problem(scan.t):
+        return problem
+    a0, inc, n = scan.angle_min_rad, scan.angle_increment_rad, scan.ranges_m.size
+    if not (math.isfinite(a0) and abs(a0) <= 2 * math.pi):
+        return f"angle_min {a0} rad is not an angle"
+    if not (math.isfinite(inc) and inc != 0.0):
+        return f"angle increment {inc} rad is not a non-zero angle"
+    if abs(inc) * max(n - 1, 0) > 2 * math.pi + _ANGLE_SLACK_RAD:
+        return f"{n} beams {inc:g} rad apart span more than a turn"
+    lo, hi = scan.range_min_m, scan.range_max_m
+    if not (math.isfinite(lo) and lo >= 0.0 and hi > lo):
+        return f"range bounds [{lo}, {hi}] m are not 0 <= range_min < range_max"
+    finite = scan.ranges_m[np.isfinite(scan.ranges_m)]
+    if finite.size and (finite.max() > MAX_COORDINATE_M or finite.min() < 0.0):
+        worst = finite.max() if finite.max() > MAX_COORDINATE_M else finite.min()
+        return f"range {worst:g} m is negative or farther than {MAX_COORDINATE_M:g} m"
+    return None
+
+
+def first_coordinate_problem(values: np.ndarray) -> str | None:
+    """:func:`~slam_uav.limits.coordinate_problem` of an array (m), vectorized: the problem of
+    its first non-finite or too-far value, or None."""
+    flat = np.asarray(values, dtype=np.float64).ravel()
+    bad = np.flatnonzero(~np.isfinite(flat) | (np.abs(flat) > MAX_COORDINATE_M))
+    return coordinate_problem([float(flat[bad[0]])]) if bad.size else None
+
+
+def stamps_problem(t: np.ndarray) -> str | None:
+    """:func:`~slam_uav.limits.stamp_problem` of an array of stamps (s), vectorized."""
+    t = np.asarray(t, dtype=np.float64).ravel()
+    if not t.size:
+        return None
+    bad = np.flatnonzero(~np.isfinite(t))
+    return stamp_problem(float(t[bad[0]] if bad.size else t[np.argmax(np.abs(t))]))
+
+
+def odometry_track(t: np.ndarray, xy_yaw: np.ndarray, what: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(odom_t (M,), odom_xy_yaw (M, 3))`` in stamp order (a stable sort: the log's order
+    among equal stamps), the later poses of a repeated stamp dropped, so that the stamps are
+    strictly increasing. :class:`UserError` (``what``: the message's start) for a stamp beyond
+    :func:`~slam_uav.limits.stamp_problem`, a position beyond
+    :func:`~slam_uav.limits.coordinate_problem` or a non-finite yaw. Yaw is kept as read
+    (rad, not wrapped)."""
+    t = np.asarray(t, dtype=np.float64).reshape(-1)
+    xy_yaw = np.asarray(xy_yaw, dtype=np.float64).reshape(-1, 3)
+    if problem := stamps_problem(t):
+        raise UserError(f"{what}: odometry {problem}")
+    if problem := first_coordinate_problem(xy_yaw[:, :2]):
+        raise UserError(f"{what}: odometry position: {problem}")
+    if not np.isfinite(xy_yaw[:, 2]).all():
+        raise UserError(f"{what}: odometry yaw is not finite")
+    order = np.argsort(t, kind="stable")
+    t, xy_yaw = t[order], xy_yaw[order]
+    keep = np.ones(t.size, dtype=bool)
+    keep[1:] = np.diff(t) > 0
+    return t[keep], xy_yaw[keep]
+
+
+def sorted_scans(scans: Sequence[LidarScan]) -> tuple[LidarScan, ...]:
+    """``scans`` in stamp order (stable: the log's order among equal stamps)."""
+    order = np.argsort(np.array([s.t for s in scans], dtype=np.float64), kind="stable")
+    return tuple(scans[i] for i in order)

@@ -1,6 +1,9 @@
 """Reading a ROS 2 bag (MCAP or SQLite, a file or a rosbag2 folder) back into the project's
 messages: the reverse of :mod:`slam_uav.io.ros2_bag` (whose docstring has the topics, frames and
 conventions). File format only (rosbags); :class:`UserError` for a missing or unreadable bag.
+
+:class:`Ros2BagReader` opens ROS 1 bags (``*.bag``) too (rosbags' ``AnyReader`` reads both):
+:mod:`slam_uav.io.laser_bag` reads the 2D LIDAR logs of either through it.
 """
 
 from __future__ import annotations
@@ -72,13 +75,18 @@ class Ros2BagReader:
             self._reader = AnyReader([self.path])
             self._reader.open()
         except Exception as exc:  # rosbags raises several error types for a bad file
-            raise UserError(f"cannot read bag {self.path}: {_one_line(exc)}") from None
+            raise UserError(f"cannot read bag {self.path}: {one_line(exc)}") from None
 
     def __enter__(self) -> Ros2BagReader:
         return self
 
     def __exit__(self, *exc) -> None:
         self._reader.close()
+
+    @property
+    def is_ros2(self) -> bool:
+        """True for a ROS 2 bag, False for a ROS 1 bag (``*.bag``)."""
+        return bool(self._reader.is2)
 
     @property
     def duration_s(self) -> float:
@@ -108,7 +116,7 @@ class Ros2BagReader:
         except UserError:
             raise
         except Exception as exc:
-            raise UserError(f"cannot read bag {self.path}: {_one_line(exc)}") from None
+            raise UserError(f"cannot read bag {self.path}: {one_line(exc)}") from None
 
     def static_frames(self) -> dict[str, StaticFrame]:
         """Child frame -> its fixed transform, from ``/tf_static`` (the latest one wins)."""
@@ -277,6 +285,8 @@ def _transform_arrays(tf: Any) -> tuple[np.ndarray, np.ndarray]:
     return np.array([v.x, v.y, v.z]), np.array([q.x, q.y, q.z, q.w])
 
 
-def _one_line(exc: BaseException) -> str:
+def one_line(exc: BaseException) -> str:
+    """An exception's message as one line of at most 300 characters (its type's name when
+    empty), for a :class:`UserError`."""
     text = " ".join(str(exc).split()) or type(exc).__name__
     return text[:300]
