@@ -79,7 +79,7 @@ _ANGLE_SLACK_RAD = 1e-3
 def scan_problem(scan: LidarScan) -> str | None:
     """Why ``scan`` is not a usable 2D scan, or None: its stamp (:func:`stamp_problem`), its
     angles (finite; the beams span at most a turn, with a non-zero increment), its range
-    bounds (``0 <= range_min < range_max``) and its finite ranges (within
+    bounds (``0 <= range_min < range_max``, finite) and its finite ranges (within
     :data:`~slam_uav.limits.MAX_COORDINATE_M`)."""
     if problem := stamp_problem(scan.t):
         return problem
@@ -91,8 +91,8 @@ def scan_problem(scan: LidarScan) -> str | None:
     if abs(inc) * max(n - 1, 0) > 2 * math.pi + _ANGLE_SLACK_RAD:
         return f"{n} beams {inc:g} rad apart span more than a turn"
     lo, hi = scan.range_min_m, scan.range_max_m
-    if not (math.isfinite(lo) and lo >= 0.0 and hi > lo):
-        return f"range bounds [{lo}, {hi}] m are not 0 <= range_min < range_max"
+    if not (math.isfinite(hi) and hi <= MAX_COORDINATE_M and 0.0 <= lo < hi):
+        return f"range bounds [{lo}, {hi}] m are not 0 <= range_min < range_max <= 10 km"
     finite = scan.ranges_m[np.isfinite(scan.ranges_m)]
     if finite.size and (finite.max() > MAX_COORDINATE_M or finite.min() < 0.0):
         worst = finite.max() if finite.max() > MAX_COORDINATE_M else finite.min()
