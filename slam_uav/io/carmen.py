@@ -210,7 +210,7 @@ def _flaser(log: _Log, tokens: list[str]) -> None:
     increment = fov / max(n - 1, 1)
     angle_min = -fov / 2 if n > 1 else 0.0
     ranges = _ranges(v[:n], max_range)
-    scan = LidarScan(_stamp(v[n + 6]), ranges, angle_min, increment, 0.0, max_range)
+    scan = LidarScan(_stamp(float(v[n + 6])), ranges, angle_min, increment, 0.0, max_range)
     if log.flaser_mount is None:
         names = ("robot_frontlaser_offset", "robot_frontlaser_side_offset")
         names += ("robot_frontlaser_angular_offset",)
@@ -227,7 +227,10 @@ def _robotlaser(log: _Log, tokens: list[str]) -> None:
     _numbers(tokens[10 + n : 10 + n + m])  # remissions: checked, not used
     tail = _numbers(tokens[10 + n + m : n + m + 22] + tokens[-1:])
     laser, robot = tail[0:3], tail[3:6]
-    scan = LidarScan(_stamp(tail[11]), _ranges(ranges, head[4]), head[1], head[3], 0.0, head[4])
+    start, res, max_range = (float(x) for x in head[[1, 3, 4]])
+    scan = LidarScan(
+        _stamp(float(tail[11])), _ranges(ranges, max_range), start, res, 0.0, max_range
+    )
     c, s = math.cos(robot[2]), math.sin(robot[2])
     dx, dy = laser[0] - robot[0], laser[1] - robot[1]
     dyaw = math.remainder(laser[2] - robot[2], 2 * math.pi)
@@ -238,7 +241,7 @@ def _robotlaser(log: _Log, tokens: list[str]) -> None:
 def _odom(log: _Log, tokens: list[str]) -> None:
     _expect(tokens, 10, "ODOM x y theta tv rv accel ipc_timestamp hostname logger_timestamp")
     v = _numbers(tokens[1:8] + tokens[9:])
-    log.add_pose("ODOM", _stamp(v[6]), v[:3])
+    log.add_pose("ODOM", _stamp(float(v[6])), v[:3])
 
 
 def _param(log: _Log, tokens: list[str]) -> None:
