@@ -107,13 +107,13 @@ class _Log:
         if problem := scan_problem(scan):
             raise ValueError(problem)
         self.beams += scan.ranges_m.size
-        check_log_count(self.beams, MAX_LOG_BEAMS, "beams", self.where)
+        check_log_count(self.beams, MAX_LOG_BEAMS, "beams", f"{self.where}: the log")
         self.scans[kind].append(scan)
         self.add_pose(kind, scan.t, pose)
 
     def add_pose(self, kind: str, t: float, pose: np.ndarray) -> None:
         self.records += 1
-        check_log_count(self.records, MAX_LOG_RECORDS, "scans and poses", self.where)
+        check_log_count(self.records, MAX_LOG_RECORDS, "scans and poses", f"{self.where}: the log")
         if problem := coordinate_problem(pose[:2]):
             raise ValueError(f"pose: {problem}")
         self.poses[kind].extend((t, *pose[:3]))

@@ -190,3 +190,16 @@ def test_an_endless_line_is_refused_without_reading_it_whole(tmp_path, monkeypat
     path = tmp_path / "endless.gz"
     path.write_bytes(gzip.compress(b"FLASER " + b"1 " * 100_000))
     assert "longer than 1,000 characters" in str(result_or_user_error(read_carmen, path))
+
+
+def test_the_log_limits_are_checked(tmp_path, monkeypatch):
+    lines = [_flaser(k, [1.0] * 180) for k in range(5)] + ["ODOM 1 2 3 0 0 0 1.0 h 1.0"] * 3
+    monkeypatch.setattr("slam_uav.io.carmen.MAX_LOG_BEAMS", 180 * 4)
+    assert ":5: FLASER: " in _error(tmp_path, lines) and "more than 720 beams" in _error(
+        tmp_path, lines
+    )
+    monkeypatch.setattr("slam_uav.io.carmen.MAX_LOG_BEAMS", 10**6)
+    monkeypatch.setattr("slam_uav.io.carmen.MAX_LOG_RECORDS", 7)
+    assert ":8: ODOM: " in _error(tmp_path, lines) and "more than 7 scans and poses" in _error(
+        tmp_path, lines
+    )

@@ -217,3 +217,11 @@ def test_unreadable_bags_are_one_line(tmp_path):
         (tmp_path / name).write_bytes(content)
         _one_line_error(read_laser_bag, tmp_path / name)
     assert "does not exist" in _one_line_error(read_laser_bag, tmp_path / "nothing.bag")
+
+
+def test_the_log_limits_are_checked(monkeypatch):
+    monkeypatch.setattr("slam_uav.io.laser_bag.MAX_LOG_RECORDS", 100)  # the slice: 101 odometry
+    assert "more than 100 messages of a topic" in _one_line_error(read_laser_bag, INTEL)
+    monkeypatch.setattr("slam_uav.io.laser_bag.MAX_LOG_RECORDS", 10**6)
+    monkeypatch.setattr("slam_uav.io.laser_bag.MAX_LOG_BEAMS", 180 * 20)
+    assert "more than 3,600 beams" in _one_line_error(read_laser_bag, INTEL)
