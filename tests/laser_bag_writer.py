@@ -72,15 +72,19 @@ class Msgs:
         return t[TF](transforms=out)
 
 
-def write_bag(path: Path, records: list[tuple[str, str, float, object]]) -> Path:
+def write_bag(
+    path: Path, records: list[tuple[str, str, float, object]], sqlite: bool = False
+) -> Path:
     """A bag of ``(topic, msgtype, record time s, message)``: ROS 1 when ``path`` ends in
-    ``.bag``, else a ROS 2 MCAP bag in the folder ``path`` (returned: the folder)."""
+    ``.bag``, else a ROS 2 bag (MCAP, or SQLite with ``sqlite``) in the folder ``path``
+    (returned: the folder)."""
     ros2 = path.suffix != ".bag"
     store = Msgs(ros2).store
     if ros2:
         from rosbags.rosbag2 import StoragePlugin, Writer
 
-        writer = Writer(path, version=8, storage_plugin=StoragePlugin.MCAP)
+        plugin = StoragePlugin.SQLITE3 if sqlite else StoragePlugin.MCAP
+        writer = Writer(path, version=8, storage_plugin=plugin)
     else:
         from rosbags.rosbag1 import Writer
 

@@ -75,7 +75,10 @@ def read_laser_bag(
         counts = [topics[scan_topic][1], topics[odom_topic][1] if has_odom else 0]
         check_log_count(max(counts), MAX_LOG_RECORDS, "messages of a topic", f"bag {bag.path}")
         scans, odom, frames = _read_topics(bag, scan_topic, odom_topic if has_odom else None)
-        mount = _laser_mount(bag, scans[0][1] if scans else "", frames)
+        laser_frames = sorted({frame for _, frame in scans})
+        if len(laser_frames) > 1:
+            raise UserError(f"bag {bag.path}: {scan_topic} scans in several frames {laser_frames}")
+        mount = _laser_mount(bag, laser_frames[0] if scans else "", frames)
         kind = "ROS 2 bag" if bag.is_ros2 else "ROS 1 bag"
         odom_name = odom_topic if has_odom else "no odometry"
     odom_t, odom_xy_yaw = odometry_track(odom[0], odom[1], f"bag {bag.path}")

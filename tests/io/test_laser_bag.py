@@ -74,13 +74,15 @@ def _check_synthetic(log):
                                atol=1e-9)  # fmt: skip
 
 
-def test_a_ros2_mcap_bag_with_custom_topics(tmp_path):
+@pytest.mark.parametrize("sqlite", [False, True])
+def test_a_ros2_bag_with_custom_topics(tmp_path, sqlite):
     m = Msgs(ros2=True)
     links = [("base_link", "laser", (0.2, -0.1, 0.3), _yaw_q(0.25))]
-    bag = write_bag(tmp_path / "run", _records(m, "/robot/scan", "/wheels", links))
+    bag = write_bag(tmp_path / "run", _records(m, "/robot/scan", "/wheels", links), sqlite)
     with pytest.raises(UserError, match="no /scan messages"):
         read_laser_bag(bag)
-    for path in (bag, next(bag.glob("*.mcap"))):  # the rosbag2 folder and its .mcap file
+    storage = next(bag.glob("*.db3" if sqlite else "*.mcap"))
+    for path in (bag, storage):  # the rosbag2 folder and its .mcap / .db3 file
         log = read_laser_bag(path, scan_topic="/robot/scan", odom_topic="/wheels")
         _check_synthetic(log)
         np.testing.assert_allclose(log.laser_mount_xy_yaw, [0.2, -0.1, 0.25], atol=1e-12)
@@ -225,3 +227,11 @@ def test_the_log_limits_are_checked(monkeypatch):
     monkeypatch.setattr("slam_uav.io.laser_bag.MAX_LOG_RECORDS", 10**6)
     monkeypatch.setattr("slam_uav.io.laser_bag.MAX_LOG_BEAMS", 180 * 20)
     assert "more than 3,600 beams" in _one_line_error(read_laser_bag, INTEL)
+
+
+def test_scans_in_several_frames_are_refused(tmp_path):
+    m = Msgs(ros2=False)
+    recs = _records(m)
+    recs.append(("/scan", SCAN, 2.0, m.scan(2.0, np.ones(180), frame="laser_rear")))
+    bag = write_bag(tmp_path / "two.bag", recs)
+    assert "several frames ['laser', 'laser_rear']" in _one_line_error(read_laser_bag, bag)
