@@ -5,14 +5,15 @@ reads both) into a :class:`~slam_uav.io.laser_log.LaserLog`. File format only.
 What is read:
 
 * the scans: ``sensor_msgs/LaserScan`` on ``scan_topic``, stamped with their header (s),
-  sorted by stamp. A beam without a valid return (``inf``, ``nan``, outside ``[range_min,
-  range_max]``, REP-117) is ``inf``, and so is a beam **at** ``range_max``: the converted
-  CARMEN logs store "no return" as the maximum range (ACES: 11,139 beams at exactly 50.0 m;
-  Intel stores 81.83 m, beyond its 80 m ``range_max``).
+  sorted by stamp, all in one frame. A beam without a valid return (``inf``, ``nan``, outside
+  ``[range_min, range_max]``, REP-117) is ``inf``, and so is a beam **at** ``range_max``: the
+  converted CARMEN logs store "no return" as the maximum range (ACES: 11,139 beams at exactly
+  50.0 m; Intel stores 81.83 m, beyond its 80 m ``range_max``).
 * the odometry: ``nav_msgs/Odometry`` on ``odom_topic``, the pose of its ``child_frame_id``
   (the base frame) in its header's frame: x, y (m) and the yaw of the quaternion (rad); z, roll
   and pitch are ignored. Sorted by header stamp, repeated stamps dropped (the first kept). A
-  bag without ``odom_topic`` has no odometry (empty arrays).
+  bag without ``odom_topic`` (or without a message on it) has no odometry (empty arrays);
+  odometry of several child frames is refused.
 * the laser's mount: the scans' ``header.frame_id`` in the base frame, composed from the
   ``/tf_static`` transforms (through intermediate frames: the two frames' paths up to a common
   ancestor); the identity when ``/tf_static`` does not connect them (or the bag has none).
@@ -69,7 +70,7 @@ def read_laser_bag(
     with Ros2BagReader(path) as bag:
         topics = bag.topics()
         bag.require(scan_topic, SCAN_TYPE)
-        has_odom = odom_topic in topics
+        has_odom = topics.get(odom_topic, ("", 0))[1] > 0  # an empty topic: no odometry
         if has_odom:
             bag.require(odom_topic, ODOM_TYPE)
         counts = [topics[scan_topic][1], topics[odom_topic][1] if has_odom else 0]

@@ -235,3 +235,18 @@ def test_scans_in_several_frames_are_refused(tmp_path):
     recs.append(("/scan", SCAN, 2.0, m.scan(2.0, np.ones(180), frame="laser_rear")))
     bag = write_bag(tmp_path / "two.bag", recs)
     assert "several frames ['laser', 'laser_rear']" in _one_line_error(read_laser_bag, bag)
+
+
+def test_an_empty_odometry_topic_is_no_odometry(tmp_path):
+    m = Msgs(ros2=True)
+    recs = [r for r in _records(m) if r[0] == "/scan"]
+    bag = tmp_path / "empty_odom"
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    with Writer(bag, version=8, storage_plugin=StoragePlugin.MCAP) as w:
+        conn = w.add_connection("/scan", SCAN, typestore=m.store)
+        w.add_connection("/odom", ODOM, typestore=m.store)
+        for _, _, t, msg in recs:
+            w.write(conn, int(t * 1e9), m.store.serialize_cdr(msg, SCAN))
+    log = read_laser_bag(bag)
+    assert len(log.scans) == 3 and log.odom_t.size == 0 and "no odometry" in log.source
