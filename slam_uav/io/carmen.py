@@ -155,6 +155,8 @@ def _finish(log: _Log, path: Path) -> LaserLog:
     else:
         mount = log.flaser_mount
     odom_from = "ODOM lines" if odom_kind == "ODOM" else f"the {kind} lines' odometry poses"
+    if kind == "ROBOTLASER1" and log.scans["FLASER"]:
+        odom_from += f"; {len(log.scans['FLASER'])} FLASER lines not read"
     return LaserLog(
         scans=sorted_scans(scans),
         odom_t=odom_t,

@@ -17,7 +17,8 @@ What is read:
 * the laser's mount: the scans' ``header.frame_id`` in the base frame, composed from the
   ``/tf_static`` transforms (through intermediate frames: the two frames' paths up to a common
   ancestor); the identity when ``/tf_static`` does not connect them (or the bag has none).
-  Without odometry the base frame is the root of the laser's static tree. A mount tilted more
+  Without odometry (or with an empty ``child_frame_id``) the base frame is the root of the
+  laser's static tree. A mount tilted more
   than :data:`MAX_MOUNT_TILT_DEG` from level (roll/pitch, or an upside-down laser) is refused.
   ``/tf`` (dynamic) transforms are not read.
 
@@ -110,7 +111,8 @@ def _read_topics(
                 check_log_count(beams, MAX_LOG_BEAMS, "beams", f"bag {bag.path}")
             else:
                 odom.extend(_odom_row(msg))
-                frames.add(msg.child_frame_id)
+                if msg.child_frame_id:  # an empty child frame names no base frame
+                    frames.add(str(msg.child_frame_id))
         except (AttributeError, TypeError, ValueError, OverflowError) as exc:
             raise UserError(f"{where} is not a valid message: {one_line(exc)}") from None
     table = np.frombuffer(odom, dtype=np.float64).reshape(-1, 4)

@@ -122,6 +122,7 @@ def test_robotlaser1_geometry_mount_and_odometry(tmp_path):
     ]
     log = read_carmen(_write(tmp_path, lines, gz=False))
     assert len(log.scans) == 2 and "2 ROBOTLASER1 scans" in log.source
+    assert "1 FLASER lines not read" in log.source
     s = log.scans[0]
     assert (s.angle_min_rad, s.angle_increment_rad, s.range_max_m) == (-1.5, 0.5, 30.0)
     np.testing.assert_array_equal(s.ranges_m, [1.0, np.inf, 2.0, np.inf])

@@ -250,3 +250,12 @@ def test_an_empty_odometry_topic_is_no_odometry(tmp_path):
             w.write(conn, int(t * 1e9), m.store.serialize_cdr(msg, SCAN))
     log = read_laser_bag(bag)
     assert len(log.scans) == 3 and log.odom_t.size == 0 and "no odometry" in log.source
+
+
+def test_an_empty_child_frame_mounts_in_the_root(tmp_path):
+    m = Msgs(ros2=False)
+    links = [("base_link", "laser", (0.4, 0.0, 0.0), IDENT)]
+    recs = [r for r in _records(m, tf_links=links) if r[0] != "/odom"]
+    recs.append(("/odom", ODOM, 1.0, m.odom(1.0, 0.0, 0.0, 0.0, child="")))
+    log = read_laser_bag(write_bag(tmp_path / "nochild.bag", recs))
+    np.testing.assert_allclose(log.laser_mount_xy_yaw, [0.4, 0.0, 0.0])
