@@ -61,9 +61,9 @@ _FEED_ORDER = {"/imu": 0, "/altitude": 1, "/scan": 2, "/uwb": 3}
 
 
 class Ros2BagReader:
-    """Reads a ROS 2 bag (an ``.mcap`` or ``.db3`` file, or a rosbag2 folder) back into the
-    project's messages. Use as a context manager. :class:`UserError` for a missing or
-    unreadable bag."""
+    """Reads a ROS 2 bag (an ``.mcap`` or ``.db3`` file, or a rosbag2 folder), or a ROS 1
+    ``.bag``, into the project's messages. Use as a context manager. :class:`UserError` for a
+    missing or unreadable bag."""
 
     def __init__(self, path: str | os.PathLike[str]) -> None:
         from rosbags.highlevel import AnyReader
