@@ -36,10 +36,13 @@ def _contour(rng: np.random.Generator, w: float, h: float) -> list:
     return [(pts[i], pts[(i + 1) % len(pts)]) for i in range(len(pts))]
 
 
-def make_room(seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """``(segments (M, 2, 2), reference_pose (3,))`` of the room drawn from ``seed``."""
+def make_room(seed: int, size_m: tuple[float, float] | None = None):
+    """``(segments (M, 2, 2), reference_pose (3,))`` of the room drawn from ``seed``; its outer
+    box is ``size_m`` (width, height) if given, else drawn in 4-12 m."""
     rng = np.random.default_rng(seed)
-    w, h = rng.uniform(4.0, 12.0), rng.uniform(4.0, 12.0)
+    w, h = rng.uniform(4.0, 12.0, 2)
+    if size_m is not None:
+        w, h = size_m
     walls = _contour(rng, w, h)
     ref = np.array([rng.uniform(0.35, 0.5) * w, rng.uniform(0.35, 0.5) * h, rng.uniform(-3, 3)])
     placed = 0
@@ -92,7 +95,9 @@ def view(segments, pose, rng, kind: str) -> np.ndarray:
     poses = [np.asarray(pose, dtype=float)]
     for turn in (2.0 * np.pi / 3.0, -2.0 * np.pi / 3.0):
         step = rng.uniform(-0.1, 0.1, 2)
-        poses.append(np.array([pose[0] + step[0], pose[1] + step[1], se2.wrap_angle(pose[2] + turn)]))
+        poses.append(
+            np.array([pose[0] + step[0], pose[1] + step[1], se2.wrap_angle(pose[2] + turn)])
+        )
     scans = [scan_xy(segments, p, rng, fov_deg=180) for p in poses]
     return local_submap(poses[0], poses, scans)
 
@@ -101,3 +106,16 @@ def offset_pose(ref: np.ndarray, rng: np.random.Generator, max_offset_m: float =
     """A pose within ``max_offset_m`` of ``ref`` (uniform in the disc), any yaw."""
     r, a = max_offset_m * np.sqrt(rng.random()), rng.uniform(-np.pi, np.pi)
     return np.array([ref[0] + r * np.cos(a), ref[1] + r * np.sin(a), rng.uniform(-np.pi, np.pi)])
+
+
+def distinct_sizes(step_m: float = 2.0, lo_m: float = 4.0, hi_m: float = 12.0):
+    """Two families of outer sizes ``(w, h)``, m: ``known`` on a ``step_m`` grid and ``novel``
+    half a step off it, so that a novel room's sorted sides differ from every known room's by
+    at least ``step_m / 2`` (turning a room by 90 degrees swaps its sides)."""
+    known = [
+        (a, b)
+        for a in np.arange(lo_m, hi_m + 1e-9, step_m)
+        for b in np.arange(a, hi_m + 1e-9, step_m)
+    ]
+    novel = [(a + step_m / 2, b + step_m / 2) for a, b in known if b + step_m / 2 <= hi_m]
+    return known, novel
