@@ -95,7 +95,7 @@ class PlaceConfig:
     yaw_min_ratio: float = 0.7
     grid_cell_m: float = 0.2
     max_shift_m: float = 2.0
-    max_distance: float = 0.06
+    max_distance: float = 0.05
     min_points: int = 20
     rebuild_fraction: float = 0.1
 

@@ -119,3 +119,11 @@ def distinct_sizes(step_m: float = 2.0, lo_m: float = 4.0, hi_m: float = 12.0):
     ]
     novel = [(a + step_m / 2, b + step_m / 2) for a, b in known if b + step_m / 2 <= hi_m]
     return known, novel
+
+
+def room_outline(seed: int) -> tuple[int, float, float]:
+    """``(contour kind, shorter side, longer side)`` of :func:`make_room` ``(seed)``'s outer box
+    (kind 0 box, 1 L-shape, 2 notched box), m."""
+    rng = np.random.default_rng(seed)
+    w, h = rng.uniform(4.0, 12.0, 2)
+    return int(rng.integers(3)), float(min(w, h)), float(max(w, h))
