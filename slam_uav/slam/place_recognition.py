@@ -36,7 +36,10 @@ caller's ICP check.
 Limits: a symmetric room (a rectangle) matches itself turned by 180 degrees as well as the
 truth (the check picks one); corridors look alike along their length; rooms of nearly the same
 shape and size are not told apart; a single 180-degree scan sees too little to reject a wrong
-room (query with local submaps). The caller must verify every match (ICP, the graph).
+room (query with local submaps; a 180-degree scan is also retrieved poorly, its key differs
+from a submap's); only ``max_radius_m`` around the keyframe is described (a large hall is
+cut); a query farther than ``max_shift_m`` per axis from every keyframe of the place is not
+aligned. The caller must verify every match (ICP, the graph).
 """
 
 from __future__ import annotations
@@ -54,7 +57,8 @@ from slam_uav.slam import se2
 
 @dataclass(frozen=True)
 class PlaceConfig:
-    """Settings of a :class:`PlaceIndex` (defaults suit indoor 2D LIDAR logs).
+    """Settings of a :class:`PlaceIndex`. The defaults were chosen on the synthetic rooms of
+    tests/slam/place_rooms.py (indoor scale, 4-12 m rooms), not yet on a real log.
 
     ``max_radius_m``: points farther than this from the keyframe are ignored, m.
     ``voxel_m``: the points are reduced to one per square cell of this edge first, m.
@@ -400,7 +404,7 @@ class PlaceIndex:
             overlap = _overlap(view, stored, (round(du), round(dv)), cfg)
             if overlap > best[0]:
                 yaw_q = se2.wrap_angle(math.radians(step / 2))
-                best = (overlap, yaw_q, du * cfg.grid_cell_m, dv * cfg.grid_cell_m)
+                best = (overlap, yaw_q, float(du * cfg.grid_cell_m), float(dv * cfg.grid_cell_m))
         return best
 
     def _fft(self, image: np.ndarray) -> np.ndarray:
@@ -463,7 +467,7 @@ class _View:
         """The view of a boolean ``(n, n)`` occupancy image (:func:`occupancy_image`)."""
         cells = np.argwhere(image)
         dilated = _dilate(image)
-        r, b = _polar_of_cells(cells, np.zeros(2), cfg)
+        r, b = _polar_of_cells(cells, cfg)
         profile = np.zeros(PROFILE_BINS)
         np.maximum.at(profile, b, r)
         return _View(image, cells, dilated, profile)
@@ -478,10 +482,10 @@ def _dilate(image: np.ndarray) -> np.ndarray:
     return rows[:, :-2] | rows[:, 1:-1] | rows[:, 2:]
 
 
-def _polar_of_cells(cells: np.ndarray, origin_cells: np.ndarray, cfg: PlaceConfig):
-    """Range (m) and bearing bin of image cells' centres seen from ``origin_cells`` (a shift
-    in cells from the image centre)."""
-    xy = (cells + 0.5 - origin_cells) * cfg.grid_cell_m - cfg.max_radius_m
+def _polar_of_cells(cells: np.ndarray, cfg: PlaceConfig):
+    """Range (m) and bearing bin (``PROFILE_BINS`` over 360 degrees) of image cells' centres
+    seen from the image centre (the keyframe's origin)."""
+    xy = (cells + 0.5) * cfg.grid_cell_m - cfg.max_radius_m
     bearing = np.mod(np.arctan2(xy[:, 1], xy[:, 0]), 2.0 * np.pi)
     b = np.minimum((bearing * (PROFILE_BINS / (2.0 * np.pi))).astype(np.int64), PROFILE_BINS - 1)
     return np.hypot(xy[:, 0], xy[:, 1]), b
@@ -494,7 +498,7 @@ def _explained(a: _View, b: _View, shift: tuple[int, int], cfg: PlaceConfig) -> 
     moved = a.cells + np.asarray(shift)
     n = b.image.shape[0]
     inside = np.all((moved >= 0) & (moved < n), axis=1)
-    r, bins = _polar_of_cells(moved, np.zeros(2), cfg)
+    r, bins = _polar_of_cells(moved, cfg)
     reach = b.profile[bins]
     seen = inside & (reach > 0) & (r <= reach + VIEW_MARGIN_CELLS * cfg.grid_cell_m)
     hits = np.zeros(len(moved), dtype=bool)
