@@ -8,7 +8,8 @@ keyframe of that room; the pose error is measured against the matched keyframe) 
 ``--novel`` rooms drawn from other seeds (any match is false; random rooms can be near copies
 of known ones, which this counts as false too).
 
-    PYTHONPATH=. python benchmarks/place_recognition.py [--rooms 300 --per-room 10]
+    PYTHONPATH=. python benchmarks/place_recognition.py [--rooms 300 --per-room 10] [--kind 360]
+    PYTHONPATH=. python benchmarks/place_recognition.py --families
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "slam"))
 
-from place_rooms import make_room, offset_pose, room_outline, view  # noqa: E402
+from place_rooms import distinct_sizes, make_room, offset_pose, room_outline, view  # noqa: E402
 
 from slam_uav.slam import se2  # noqa: E402
 from slam_uav.slam.place_recognition import PlaceConfig, PlaceIndex  # noqa: E402
@@ -86,6 +87,41 @@ def novel_queries(index, where, n: int, kind: str, rng):
     return (false, near, np.array(dists)), np.array(times)
 
 
+def families(step_m: float, reps: int) -> None:
+    """The tests' families, one keyframe per room at its reference: known rooms (sizes on a
+    ``step_m`` grid, ``reps`` seeds each) queried from 1 m away at any yaw, and novel rooms
+    (every side ``step_m / 2`` off) that must not match; per pair of view kinds."""
+    known, novel = distinct_sizes(step_m)
+    kr = [make_room(100 * r + i, s) for i, s in enumerate(known) for r in range(reps)]
+    nr = [make_room(5000 + 100 * r + i, s) for i, s in enumerate(novel) for r in range(reps)]
+    pairs = [("360", "360"), ("submap180", "submap180"), ("360", "submap180"), ("submap180", "180")]
+    for db_kind, query_kind in pairs:
+        rng = np.random.default_rng(0)
+        index = PlaceIndex()
+        for i, (segments, ref) in enumerate(kr):
+            index.add(i, view(segments, ref, rng, db_kind))
+        top1 = top3 = good = false = 0
+        for i, (segments, ref) in enumerate(kr + nr):
+            query = offset_pose(ref, rng, 1.0)
+            matches = index.query(view(segments, query, rng, query_kind), 10**6, k=3)
+            if i >= len(kr):
+                false += bool(matches)
+                continue
+            top3 += i in [m.index for m in matches]
+            if matches and matches[0].index == i:
+                top1 += 1
+                t, m = se2.between(ref, query), matches[0]
+                good += (
+                    abs(se2.wrap_angle(m.yaw_rad - t[2])) < math.radians(3.0)
+                    and math.hypot(m.x_m - t[0], m.y_m - t[1]) < 0.3
+                )
+        print(
+            f"family step {step_m} m x {reps} seeds, {db_kind} keyframes / {query_kind} queries:"
+            f" top-1 {top1}/{len(kr)}, top-3 {top3}/{len(kr)}, top-1 within 3 deg and 0.3 m"
+            f" {good}, novel rooms matched {false}/{len(nr)}"
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rooms", type=int, default=300)
@@ -94,7 +130,12 @@ def main() -> None:
     parser.add_argument("--novel", type=int, default=200)
     parser.add_argument("--kind", default="submap180", choices=["360", "submap180"])
     parser.add_argument("--max-distance", type=float, default=PlaceConfig().max_distance)
+    parser.add_argument("--families", action="store_true", help="the tests' room families")
     args = parser.parse_args()
+    if args.families:
+        families(2.0, 3)
+        families(1.0, 1)
+        return
     rng = np.random.default_rng(0)
     rooms = [make_room(i) for i in range(args.rooms)]
     cfg = PlaceConfig(max_distance=args.max_distance)
