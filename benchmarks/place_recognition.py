@@ -130,6 +130,7 @@ def main() -> None:
     parser.add_argument("--novel", type=int, default=200)
     parser.add_argument("--kind", default="submap180", choices=["360", "submap180"])
     parser.add_argument("--max-distance", type=float, default=PlaceConfig().max_distance)
+    parser.add_argument("--verify", type=int, default=PlaceConfig().verify)
     parser.add_argument("--families", action="store_true", help="the tests' room families")
     args = parser.parse_args()
     if args.families:
@@ -138,7 +139,7 @@ def main() -> None:
         return
     rng = np.random.default_rng(0)
     rooms = [make_room(i) for i in range(args.rooms)]
-    cfg = PlaceConfig(max_distance=args.max_distance)
+    cfg = PlaceConfig(max_distance=args.max_distance, verify=args.verify)
     index, where, add_ms = build(rooms, args.per_room, args.kind, rng, cfg)
     top1, top3, yaw_err, pos_err, hit_d, t_known = known_queries(
         index, rooms, where, args.kind, args.queries, rng
@@ -146,7 +147,8 @@ def main() -> None:
     (false, near, dists), t_novel = novel_queries(index, where, args.novel, args.kind, rng)
     t = 1000 * np.concatenate((t_known, t_novel))
     print(
-        f"max_distance {cfg.max_distance}; views {args.kind}; {len(index)} keyframes"
+        f"max_distance {cfg.max_distance}, verify {cfg.verify}; views {args.kind};"
+        f" {len(index)} keyframes"
         f" ({args.rooms} rooms x {args.per_room})"
     )
     print(f"descriptor {index.descriptor_bytes()} B a keyframe; add {add_ms:.1f} ms a keyframe")

@@ -292,6 +292,7 @@ class PlaceIndex:
         self._entries: list[_Entry] = []
         self._keys: list[np.ndarray] = []
         self._ids: list[int] = []
+        self._known: set[int] = set()
         self._tree: cKDTree | None = None
         self._tree_size = 0
         self._pad = math.ceil(cfg.max_shift_m / cfg.grid_cell_m)
@@ -308,7 +309,7 @@ class PlaceIndex:
         after the radius and voxel filters: such a keyframe is never returned by a query.
         Raises ValueError if ``index`` was added before.
         """
-        if int(index) in self._ids:
+        if int(index) in self._known:
             raise ValueError(f"keyframe {index} is already in the place index")
         desc = describe(points_xy, self.cfg)
         if desc is None:
@@ -317,6 +318,7 @@ class PlaceIndex:
         self._entries.append(entry)
         self._keys.append(desc.key.astype(np.float32))
         self._ids.append(int(index))
+        self._known.add(int(index))
         pending = len(self._entries) - self._tree_size
         if pending > max(self.cfg.candidates, self.cfg.rebuild_fraction * self._tree_size):
             self._tree = cKDTree(np.array(self._keys, dtype=np.float64))
