@@ -619,6 +619,30 @@ def bench_slam_cmd(
     out_console.print(f"wrote {out}/results.csv, results.parquet, table.md, position_error.png")
 
 
+BENCH_LASER_EXAMPLE = (
+    "slam-uav bench laser ../shared/datasets/slam_benchmark/intel.bag "
+    "../shared/datasets/slam_benchmark/aces.bag --out runs/bench-laser"
+)
+
+
+@bench_app.command("laser", epilog=examples(BENCH_LASER_EXAMPLE))
+def bench_laser_cmd(
+    logs: Annotated[list[Path], typer.Argument(help="2D LIDAR logs (bags or CARMEN logs)")],
+    relations: Annotated[
+        list[Path] | None,
+        typer.Option(help="a .relations file per log, in order [LOG's <stem>.relations]"),
+    ] = None,
+    kiss: Annotated[bool, typer.Option(help="also replay with the KISS-ICP front end")] = True,
+    out: Annotated[Path, typer.Option(help="output folder")] = Path("runs/bench-laser"),
+) -> None:
+    """The laser-log SLAM on several logs, tabulated beside the published figures."""
+    from slam_uav.bench.laser import bench_laser
+
+    table = bench_laser(logs, out, relations, kiss, say=lambda text: console.print(text))
+    out_console.print(table, markup=False)
+    out_console.print(f"wrote {out / 'table.md'}")
+
+
 @bench_app.command("nav", epilog=examples(BENCH_NAV_EXAMPLE))
 def bench_nav_cmd(
     worlds: Annotated[str, typer.Option(help=WORLDS_HELP)] = "map1,map2",
@@ -753,6 +777,65 @@ def replay_bag_cmd(
     keys = ("scans_used", "keyframes", "loop_closures", "map_frame", "ate_rmse_m")
     _print_summary(f"replay {bag}", res, (*keys, "real_time_factor"))
     out_console.print(f"wrote {out_dir / 'results.json'}")
+
+
+LASER_EXAMPLE = (
+    "slam-uav replay laser ../shared/datasets/slam_benchmark/aces.bag "
+    "--relations ../shared/datasets/slam_benchmark/aces.relations --out runs/aces"
+)
+
+
+@replay_app.command("laser", epilog=examples(LASER_EXAMPLE))
+def replay_laser_cmd(
+    log: Annotated[Path, typer.Argument(help="a ROS 1 / ROS 2 bag or a CARMEN log (.log, .gz)")],
+    relations: Annotated[
+        Path | None, typer.Option(help="the benchmark's .relations file: score the trajectory")
+    ] = None,
+    odometry: Annotated[
+        str, typer.Option(help="wheel: the log's odometry is the front end's prior; none")
+    ] = "wheel",
+    scan_matcher: Annotated[
+        str, typer.Option(help="line: point-to-line scan-to-submap; kiss: KISS-ICP")
+    ] = "line",
+    scan_topic: Annotated[str, typer.Option(help="a bag's LaserScan topic")] = "/scan",
+    odom_topic: Annotated[str, typer.Option(help="a bag's Odometry topic")] = "/odom",
+    out: Annotated[Path | None, typer.Option(help="output folder [runs/replay-NAME]")] = None,
+    rrd: Annotated[bool, typer.Option(help="write run.rrd")] = True,
+) -> None:
+    """2D LIDAR SLAM on a robot's log (scans + wheel odometry), scored on relations if given."""
+    from slam_uav.mission.laser_replay import LaserReplayOptions, run_laser_replay
+
+    if odometry not in ("wheel", "none"):
+        raise UserError(f"--odometry must be wheel or none, not {odometry!r}")
+    if scan_matcher not in ("line", "kiss"):
+        raise UserError(f"--scan-matcher must be line or kiss, not {scan_matcher!r}")
+    options = LaserReplayOptions(odometry, scan_matcher, scan_topic, odom_topic, rrd)
+    out_dir = out if out is not None else Path("runs") / f"replay-{log.stem}"
+    res = _with_progress(
+        "replay", "scans", lambda report: run_laser_replay(log, out_dir, relations, options, report)
+    )
+    keys = ("scans", "keyframes", "loop_closures", "trans_error_m_mean", "trans_error_m_std")
+    keys += ("rot_error_deg_mean", "rot_error_deg_std", "relations_used", "real_time_factor")
+    _print_summary(f"replay {log}", res, tuple(k for k in keys if k in res))
+    out_console.print(f"wrote {out_dir / 'results.json'}")
+
+
+def _with_progress(label: str, unit: str, work: Callable[[Callable[[int, int], None]], Any]) -> Any:
+    """Run ``work(report)`` under a progress bar (shown on a terminal only)."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    progress = Progress(
+        TextColumn(f"[bold]{label}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} " + unit),
+        TimeElapsedColumn(),
+        console=console,
+        disable=not console.is_terminal,
+        transient=True,
+    )
+    with progress:
+        task = progress.add_task(label, total=None)
+        return work(lambda done, total: progress.update(task, completed=done, total=total))
 
 
 def _print_help_directly(command: Any, args: list[str]) -> bool:

@@ -5,8 +5,9 @@ new keyframe sizes the search: old keyframes (at least ``min_keyframe_gap`` behi
 ``search_radius_m + search_sigmas * sigma`` of its estimate are candidates, nearest first.
 Each is checked by matching the new keyframe's local submap (its own and its predecessors'
 scans, in its frame) to the candidate's (its neighbours', in its frame) with the point-to-line
-matcher from the estimate's relative pose (no prior). A match is accepted when it fits
-(``min_fitness``, ``max_rmse_m``), constrains every direction (``min_weakest_points``: a
+matcher from the estimate's relative pose (no prior). A match is accepted when the submaps
+overlap (``min_overlap`` of the new one's points within ``overlap_distance_m`` of the old one's),
+fit (``max_rmse_m``), constrains every direction (``min_weakest_points``: a
 corridor seen from inside slides along itself) and moved the estimate by no more than the
 search radius. When the covariance is too wide to gate (``max_position_sigma_m``), a place
 recognition index, when one is given, proposes the candidates instead.
@@ -40,7 +41,8 @@ class LoopConfig:
     max_position_sigma_m: float = 1.5
     submap_half_keyframes: int = 5
     candidates_per_attempt: int = 2
-    min_fitness: float = 0.6
+    min_overlap: float = 0.6
+    overlap_distance_m: float = 0.1
     max_rmse_m: float = 0.05
     min_weakest_points: float = 15.0
     sigma_xy_m: float = 0.05
@@ -68,6 +70,7 @@ class LaserLoopCloser:
         self.edges: list[tuple[int, int]] = []
         self.attempts = 0
         self.rejected = 0
+        self.rejections: dict[str, int] = {}  # why, how often
 
     def try_close(self, k: int, graph: PoseGraph, scans: ScanStore) -> int:
         """Attempt closures from keyframe ``k`` (just added and updated); closures added."""
@@ -99,18 +102,36 @@ class LaserLoopCloser:
         guess = se2.between(poses[c], poses[k])
         self.attempts += 1
         res = match(source, target, guess, None, cfg.matcher)
+        overlap = _overlap(source, target, res.pose, cfg.overlap_distance_m)
         moved = float(np.hypot(*(res.pose[:2] - guess[:2])))
-        good = (
-            res.ok
-            and res.fitness >= cfg.min_fitness
-            and res.rmse_m <= cfg.max_rmse_m
-            and res.weakest_points >= cfg.min_weakest_points
-            and moved <= radius
-        )
-        if not good:
+        why = _rejection(res, overlap, moved, radius, cfg)
+        if why:
             self.rejected += 1
+            self.rejections[why] = self.rejections.get(why, 0) + 1
             return 0
         sigmas = np.array([cfg.sigma_xy_m, cfg.sigma_xy_m, cfg.sigma_yaw_rad])
         graph.add_loop_closure(c, k, res.pose, sigmas)
         self.edges.append((c, k))
         return 1
+
+
+def _overlap(source: np.ndarray, target: LineMap, pose: np.ndarray, within_m: float) -> float:
+    """The fraction of ``source`` points (placed at ``pose``) with a target point within
+    ``within_m``."""
+    if target.tree is None or len(source) == 0:
+        return 0.0
+    dist, _ = target.tree.query(se2.transform_points(pose, source), distance_upper_bound=within_m)
+    return float(np.isfinite(dist).mean())
+
+
+def _rejection(res, overlap: float, moved_m: float, radius_m: float, cfg: LoopConfig) -> str:
+    """Why a loop match is refused (``""``: accepted)."""
+    if not res.ok:
+        return "too few matched points"
+    if overlap < cfg.min_overlap:
+        return "overlap"
+    if not res.rmse_m <= cfg.max_rmse_m:
+        return "rmse"
+    if res.weakest_points < cfg.min_weakest_points:
+        return "degenerate"
+    return "moved beyond the search radius" if moved_m > radius_m else ""

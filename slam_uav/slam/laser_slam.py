@@ -151,10 +151,14 @@ class LaserSlam:
         self.graph.update()
         self._kf_odom.append(pose.copy())
         self.scans.add(k, pts)
-        kept = self.cfg.submap_keyframes
-        self._submap = [*self._submap, se2.transform_points(pose, pts)][-kept:]
-        self._target = LineMap(np.vstack(self._submap), self.cfg.matcher.submap_voxel_m)
+        self._add_to_submap(pose, pts)
         self.loops.try_close(k, self.graph, self.scans)
+
+    def _add_to_submap(self, pose: np.ndarray, pts: np.ndarray) -> None:
+        """Keep the last ``submap_keyframes`` scans (front-end frame) as the match target."""
+        part = se2.transform_points(pose, pts)
+        self._submap = [*self._submap, part][-self.cfg.submap_keyframes :]
+        self._target = LineMap(np.vstack(self._submap), self.cfg.matcher.submap_voxel_m)
 
     def finish(self) -> tuple[np.ndarray, np.ndarray]:
         """Smooth the graph; every scan's ``(t (N,), pose (N, 3))`` in the map frame."""

@@ -36,6 +36,9 @@ MAX_LINE_CURVATURE = 0.1
 fraction of the eigenvalues' sum (0 = a perfect line, 0.5 = a blob)."""
 MAX_NEIGHBOUR_SPAN_M = 0.5
 """...and its farthest neighbour is within this distance, m (no normals across gaps)."""
+CONVERGED_M = 1e-5
+CONVERGED_RAD = 1e-6
+"""A Gauss-Newton step smaller than these (m, rad) ends a stage of the iteration."""
 MIN_MATCHED_POINTS = 10
 """Fewer matched points than this: the match fails and the prior pose is returned."""
 
@@ -97,24 +100,38 @@ class LineMap:
         return len(self.points)
 
 
+def _pca_lines(nb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Normals ``(N, 2)`` and curvatures ``(N,)`` of neighbourhoods ``(N, k, 2)`` (closed-form
+    PCA of each 2x2 scatter)."""
+    centred = nb - nb.mean(axis=1, keepdims=True)
+    sxx = np.einsum("nk,nk->n", centred[..., 0], centred[..., 0])
+    syy = np.einsum("nk,nk->n", centred[..., 1], centred[..., 1])
+    sxy = np.einsum("nk,nk->n", centred[..., 0], centred[..., 1])
+    theta = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)  # the line's direction
+    half_trace, root = 0.5 * (sxx + syy), np.hypot(0.5 * (sxx - syy), sxy)
+    curvature = (half_trace - root) / np.maximum(sxx + syy, 1e-12)
+    return np.column_stack((-np.sin(theta), np.cos(theta))), curvature
+
+
 def _voxel_mean(pts: np.ndarray, voxel_m: float) -> np.ndarray:
+    """The mean point of every occupied ``voxel_m`` square (ordered by cell)."""
     cells = np.floor(pts / voxel_m).astype(np.int64)
-    _, inverse, counts = np.unique(cells, axis=0, return_inverse=True, return_counts=True)
-    sums = np.zeros((counts.size, 2))
-    np.add.at(sums, inverse.reshape(-1), pts)
+    cells -= cells.min(axis=0)
+    keys = cells[:, 0] * (int(cells[:, 1].max()) + 1) + cells[:, 1]  # one int per cell
+    _, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
+    sums = np.column_stack(
+        [np.bincount(inverse, weights=pts[:, k], minlength=counts.size) for k in range(2)]
+    )
     return sums / counts[:, None]
 
 
 def _line_normals(pts: np.ndarray, tree: cKDTree) -> tuple[np.ndarray, np.ndarray]:
-    """Unit normals ``(N, 2)`` of each point's local line and whether it is one (PCA)."""
+    """Unit normals ``(N, 2)`` of each point's local line and whether it is one: the PCA of
+    its KD-tree neighbours."""
     dist, idx = tree.query(pts, k=NORMAL_NEIGHBOURS)
-    nb = pts[idx]
-    centred = nb - nb.mean(axis=1, keepdims=True)
-    cov = np.einsum("nki,nkj->nij", centred, centred)
-    eigval, eigvec = np.linalg.eigh(cov)
-    curvature = eigval[:, 0] / np.maximum(eigval.sum(axis=1), 1e-12)
+    normals, curvature = _pca_lines(pts[idx])
     is_line = (curvature < MAX_LINE_CURVATURE) & (dist[:, -1] <= MAX_NEIGHBOUR_SPAN_M)
-    return eigvec[:, :, 0], is_line
+    return normals, is_line
 
 
 def _smallest_eigenvalue_2x2(m: np.ndarray) -> float:
@@ -192,7 +209,7 @@ def match(
             h, g = h + hp, g + gp
         step = -np.linalg.solve(h + 1e-9 * np.eye(3), g)
         pose = _left_update(pose, step)
-        converged = np.abs(step[:2]).max() < 1e-5 and abs(step[2]) < 1e-6
+        converged = np.abs(step[:2]).max() < CONVERGED_M and abs(step[2]) < CONVERGED_RAD
         coarse = max_d > cfg.final_correspondence_m
         if coarse and (converged or it - stage_start + 1 >= cfg.coarse_iterations):
             max_d, stage_start = cfg.final_correspondence_m, it + 1  # then the fine stage

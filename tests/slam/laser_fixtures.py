@@ -5,14 +5,17 @@ from __future__ import annotations
 import numpy as np
 
 
-def box_room(width_m: float, height_m: float, boxes: int, seed: int) -> np.ndarray:
-    """Wall segments ``(S, 2, 2)`` (m): a rectangle with ``boxes`` random square pillars."""
+def box_room(
+    width_m: float, height_m: float, boxes: int, seed: int, margin_m: float = 1.5
+) -> np.ndarray:
+    """Wall segments ``(S, 2, 2)`` (m): a rectangle with ``boxes`` random square pillars, their
+    centres at least ``margin_m`` from the walls."""
     rng = np.random.default_rng(seed)
     w, h = width_m, height_m
     corners = np.array([[0, 0], [w, 0], [w, h], [0, h]], dtype=float)
     segs = [np.stack((corners[i], corners[(i + 1) % 4])) for i in range(4)]
     for _ in range(boxes):
-        cx, cy = rng.uniform(1.5, w - 1.5), rng.uniform(1.5, h - 1.5)
+        cx, cy = rng.uniform(margin_m, w - margin_m), rng.uniform(margin_m, h - margin_m)
         s = rng.uniform(0.2, 0.6)
         sq = np.array([[cx - s, cy - s], [cx + s, cy - s], [cx + s, cy + s], [cx - s, cy + s]])
         segs += [np.stack((sq[i], sq[(i + 1) % 4])) for i in range(4)]
