@@ -9,8 +9,10 @@ matcher from the estimate's relative pose (no prior). A match is accepted when t
 overlap (``min_overlap`` of the new one's points within ``overlap_distance_m`` of the old one's),
 fit (``max_rmse_m``), constrains every direction (``min_weakest_points``: a
 corridor seen from inside slides along itself) and moved the estimate by no more than the
-search radius. When the covariance is too wide to gate (``max_position_sigma_m``), a place
-recognition index, when one is given, proposes the candidates instead.
+search radius. When the covariance is too wide to gate (``max_position_sigma_m``: after a long
+loop without closure), the place-recognition index (:mod:`slam_uav.slam.place_recognition`,
+every ``place_every_keyframes``-th keyframe's local submap) proposes old keyframes and the
+relative pose, and the same match verifies them within ``place_radius_m`` of its proposal.
 
 Frames: keyframe poses ``(x, y, yaw)`` (m, m, rad), map frame; scans ``(N, 2)`` m in their
 keyframe's laser frame.
@@ -25,6 +27,7 @@ import numpy as np
 from slam_uav.slam import se2
 from slam_uav.slam.factor_graph import PoseGraph
 from slam_uav.slam.loop_closure import ScanStore, position_sigma_m
+from slam_uav.slam.place_recognition import PlaceConfig, PlaceIndex
 from slam_uav.slam.scan_matcher import LineMap, MatcherConfig, match
 
 
@@ -47,6 +50,12 @@ class LoopConfig:
     min_weakest_points: float = 15.0
     sigma_xy_m: float = 0.05
     sigma_yaw_rad: float = 0.01
+    place_every_keyframes: int = 5
+    place_radius_m: float = 1.0
+    place_pair_keyframes: int = 30
+    place_pair_m: float = 0.3
+    place_pair_rad: float = 0.05
+    places: PlaceConfig = field(default_factory=PlaceConfig)
     matcher: MatcherConfig = field(
         default_factory=lambda: MatcherConfig(max_correspondence_m=1.0, coarse_iterations=15)
     )
@@ -71,15 +80,27 @@ class LaserLoopCloser:
         self.attempts = 0
         self.rejected = 0
         self.rejections: dict[str, int] = {}  # why, how often
+        self._places = PlaceIndex(cfg.places)
+        self.place_candidates = 0
+        self.place_closures = 0
+        self._recent_places: list[tuple[int, int, np.ndarray]] = []  # verified, to confirm
+        self._added: set[tuple[int, int]] = set()
 
     def try_close(self, k: int, graph: PoseGraph, scans: ScanStore) -> int:
         """Attempt closures from keyframe ``k`` (just added and updated); closures added."""
         cfg = self.cfg
-        if k < cfg.min_keyframe_gap or k % cfg.attempt_every_keyframes:
+        poses = None
+        if k % cfg.place_every_keyframes == 0:
+            poses = graph.poses()
+            self._places.add(k, submap(k, self._recent(k), poses, scans))
+        gated_turn = k % cfg.attempt_every_keyframes == 0
+        if k < cfg.min_keyframe_gap or not (gated_turn or k % cfg.place_every_keyframes == 0):
             return 0
-        poses = graph.poses()
+        poses = graph.poses() if poses is None else poses
         sigma = position_sigma_m(graph.covariance(k))
         if sigma > cfg.max_position_sigma_m:
+            return self._try_place(k, poses, scans, graph)
+        if not gated_turn:
             return 0
         radius = min(cfg.search_radius_m + cfg.search_sigmas * sigma, cfg.max_search_radius_m)
         old = poses[: k - cfg.min_keyframe_gap + 1]
@@ -92,14 +113,83 @@ class LaserLoopCloser:
             graph.update()
         return added
 
+    def _recent(self, k: int) -> list[int]:
+        """Keyframe ``k`` and its predecessors that make its local submap."""
+        return list(range(max(0, k - self.cfg.submap_half_keyframes), k + 1))
+
+    def _try_place(self, k: int, poses: np.ndarray, scans: ScanStore, graph: PoseGraph) -> int:
+        """The fallback when the covariance cannot gate: place recognition proposes old
+        keyframes and the relative pose, the submap match verifies it, and it is added only
+        once another verified proposal of the last ``place_pair_keyframes`` agrees with it
+        (:meth:`_agree`; both are added then): a repetitive building (ACES's corridors and
+        doors) shows one place at several spots, a true revisit shows it keyframe after
+        keyframe."""
+        cfg = self.cfg
+        if k % cfg.place_every_keyframes:
+            return 0
+        query = submap(k, self._recent(k), poses, scans)
+        found = self._places.query(query, k - cfg.min_keyframe_gap, k=cfg.candidates_per_attempt)
+        for m in found:
+            self.place_candidates += 1
+            guess = np.array([m.x_m, m.y_m, m.yaw_rad])
+            delta = self._match(m.index, k, poses, scans, cfg.place_radius_m, guess)
+            if delta is None:
+                continue
+            now = (m.index, k, delta)
+            self._recent_places = [
+                p for p in self._recent_places if k - p[1] <= cfg.place_pair_keyframes
+            ]
+            agreeing = [p for p in self._recent_places if self._agree(p, now, poses)]
+            self._recent_places.append(now)
+            if not agreeing:
+                continue
+            added = 0
+            for c, kk, d in [*agreeing, now]:
+                if (c, kk) not in self._added:
+                    self._add(c, kk, d, graph)
+                    added += 1
+            self.place_closures += added
+            graph.update()
+            return added
+        return 0
+
+    def _agree(self, first, second, poses: np.ndarray) -> bool:
+        """Two place closures ``(old, new, delta)`` agree when the old keyframes' relative pose
+        through the closures and the new keyframes' odometry matches the graph's (both pairs
+        within ``place_pair_keyframes`` of each other: consecutive revisits)."""
+        (c1, k1, d1), (c2, k2, d2) = first, second
+        cfg = self.cfg
+        if k2 - k1 > cfg.place_pair_keyframes or abs(c2 - c1) > cfg.place_pair_keyframes:
+            return False
+        through = se2.compose(se2.compose(d1, se2.between(poses[k1], poses[k2])), se2.inverse(d2))
+        error = se2.between(se2.between(poses[c1], poses[c2]), through)
+        return bool(
+            np.hypot(error[0], error[1]) <= cfg.place_pair_m and abs(error[2]) <= cfg.place_pair_rad
+        )
+
     def _verify(self, c, k, poses, scans, graph, radius) -> int:
+        delta = self._match(c, k, poses, scans, radius, se2.between(poses[c], poses[k]))
+        if delta is None:
+            return 0
+        self._add(c, k, delta, graph)
+        return 1
+
+    def _add(self, c: int, k: int, delta: np.ndarray, graph: PoseGraph) -> None:
+        cfg = self.cfg
+        sigmas = np.array([cfg.sigma_xy_m, cfg.sigma_xy_m, cfg.sigma_yaw_rad])
+        graph.add_loop_closure(c, k, delta, sigmas)
+        self.edges.append((c, k))
+        self._added.add((c, k))
+
+    def _match(self, c, k, poses, scans, radius, guess) -> np.ndarray | None:
+        """Keyframe ``k``'s pose in ``c``'s frame by the submap match from ``guess``; None
+        when a gate refuses it (the reason is counted in ``rejections``)."""
         cfg = self.cfg
         h = cfg.submap_half_keyframes
         last_old = k - cfg.min_keyframe_gap
         members = list(range(max(0, c - h), min(c + h, last_old) + 1))
         target = LineMap(submap(c, members, poses, scans))
-        source = submap(k, list(range(max(0, k - h), k + 1)), poses, scans)
-        guess = se2.between(poses[c], poses[k])
+        source = submap(k, self._recent(k), poses, scans)
         self.attempts += 1
         res = match(source, target, guess, None, cfg.matcher)
         overlap = _overlap(source, target, res.pose, cfg.overlap_distance_m)
@@ -108,11 +198,8 @@ class LaserLoopCloser:
         if why:
             self.rejected += 1
             self.rejections[why] = self.rejections.get(why, 0) + 1
-            return 0
-        sigmas = np.array([cfg.sigma_xy_m, cfg.sigma_xy_m, cfg.sigma_yaw_rad])
-        graph.add_loop_closure(c, k, res.pose, sigmas)
-        self.edges.append((c, k))
-        return 1
+            return None
+        return res.pose
 
 
 def _overlap(source: np.ndarray, target: LineMap, pose: np.ndarray, within_m: float) -> float:

@@ -32,7 +32,10 @@ class LaserSlamConfig:
     """One configuration for every log (no per-dataset values; units in the names).
 
     ``odom_sigma_*`` are the keyframe steps' between-factor sigmas (front end's motion):
-    a base per step plus a part growing with the step's length.
+    a base per step plus a part growing with the step's length. ``robust_kernel`` is the loop
+    closures' (GTSAM's ``huber`` by default: convex, so a verified closure that meets a
+    drifted estimate metres away still pulls; a redescending Cauchy kernel, the UAV graph's,
+    would switch it off exactly when it is needed).
     """
 
     scan_matcher: str = "line"
@@ -43,6 +46,7 @@ class LaserSlamConfig:
     odom_sigma_xy_m: float = 0.01
     odom_sigma_per_m: float = 0.02
     odom_sigma_yaw_rad: float = 0.003
+    robust_kernel: str = "huber"
     matcher: MatcherConfig = field(default_factory=MatcherConfig)
     loops: LoopConfig = field(default_factory=LoopConfig)
 
@@ -66,6 +70,7 @@ class LaserSlam:
             odom_sigma_per_m=cfg.odom_sigma_per_m,
             odom_sigma_yaw_rad=cfg.odom_sigma_yaw_rad,
             relinearize_window_keyframes=0,
+            robust_kernel=cfg.robust_kernel,
         )
         self.graph = PoseGraph(graph_cfg, {})
         self.scans = ScanStore(voxel_m=cfg.loops.scan_voxel_m)
