@@ -449,12 +449,75 @@ class LoopClosureConfig(Section):
     min_interval_s: float = Field(2.0, ge=0.0, le=600.0, description="between attempts")
 
 
+class RelocaliseConfig(Section):
+    """Re-localisation after a long LIDAR blackout (slam/relocalise.py): when the scans come
+    back after more than ``after_blackout_s`` without one, the motion filter's prediction has
+    drifted on IMU + UWB for that long, so no scan is registered from it until one has been
+    located in the odometry map over a search window around it (a correlative search of a
+    grid of positions and headings, ICP from its best peaks, accepted only when one pose fits
+    clearly best). Until then the estimate stays ``lost`` (the vehicle holds); after
+    ``timeout_s`` it has failed and the failsafe lands (``relocalise_failed``)."""
+
+    enabled: bool = Field(True, description="re-localise after a long blackout (false: never)")
+    after_blackout_s: float = Field(
+        5.0,
+        gt=0.0,
+        le=3600.0,
+        description="no registered scan for longer than this (s): re-localise the next ones "
+        "(map2, 3 s blackouts: the prediction is centimetres off and KISS-ICP registers the "
+        "first scan from it; those runs are left as they were)",
+    )
+    timeout_s: float = Field(
+        5.0, gt=0.0, le=600.0, description="not re-localised this long after the scans came back"
+    )
+    interval_s: float = Field(
+        0.5, ge=0.0, le=60.0, description="between attempts (one costs ~0.1-0.5 s of CPU)"
+    )
+    window_sigmas: float = Field(
+        3.0, gt=0.0, le=20.0, description="search window half-width, in the prediction's sigmas"
+    )
+    min_window_m: float = Field(0.5, gt=0.0, le=20.0, description="half-width at least, m")
+    max_window_m: float = Field(2.0, gt=0.0, le=20.0, description="half-width at most, m")
+    min_window_deg: float = Field(5.0, gt=0.0, le=180.0, description="heading half-width at least")
+    max_window_deg: float = Field(20.0, gt=0.0, le=180.0, description="heading half-width at most")
+    yaw_drift_rad_per_s: float = Field(
+        0.002,
+        ge=0.0,
+        le=1.0,
+        description="the gyro heading's 1-sigma growth per second of blackout (rad/s; the IMU's "
+        "gyro bias walk of 1e-4 rad/s/sqrt(s) gives ~0.0008 after a minute: doubled, plus a "
+        "margin)",
+    )
+    step_m: float = Field(0.1, gt=0.0, le=1.0, description="search grid step, m")
+    step_deg: float = Field(1.5, gt=0.0, le=30.0, description="search grid heading step, deg")
+    field_sigma_m: float = Field(
+        0.1, gt=0.0, le=1.0, description="the search's likelihood field: exp(-d^2 / 2 sigma^2)"
+    )
+    candidates: int = Field(5, ge=1, le=50, description="search peaks refined with ICP")
+    inlier_m: float = Field(
+        0.1, gt=0.0, le=1.0, description="a scan point this near the map is an inlier (the score)"
+    )
+    min_score: float = Field(
+        0.6, ge=0.0, le=1.0, description="inlier fraction the accepted pose needs at least"
+    )
+    ambiguity_margin: float = Field(
+        0.1,
+        ge=0.0,
+        le=1.0,
+        description="refused when another pose (0.2 m or 3 deg away) scores within this of the "
+        "best (a corridor, a symmetric room)",
+    )
+    max_correspondence_m: float = Field(0.3, gt=0.0, le=10.0, description="the ICP's")
+    max_inlier_rmse_m: float = Field(0.05, gt=0.0, le=5.0, description="the ICP's gate")
+
+
 class SlamConfig(Section):
     enabled: bool = Field(True, description="run the estimator live in a mission")
     odometry: OdometryConfig = Field(default_factory=OdometryConfig)
     keyframes: KeyframeConfig = Field(default_factory=KeyframeConfig)
     graph: FactorGraphConfig = Field(default_factory=FactorGraphConfig)
     loop_closure: LoopClosureConfig = Field(default_factory=LoopClosureConfig)
+    relocalise: RelocaliseConfig = Field(default_factory=RelocaliseConfig)
     rebuild_threshold_m: float = Field(
         0.1, gt=0.0, le=10.0, description="rebuild the grid when a correction moves keyframes more"
     )

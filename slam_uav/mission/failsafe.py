@@ -8,7 +8,13 @@
   LIDAR blackout, IMU + odometry otherwise; through the safety layer), and recovers when
   the monitor says so;
 * lost for ``health.land_after_lost_s``: it lands where it is and the run ends with
-  ``reason: "failsafe_land"`` once the altitude is below ``health.landed_altitude_m``.
+  ``reason: "failsafe_land"`` once the altitude is below ``health.landed_altitude_m``
+  (``land_reason: "lost_too_long"``). The clock stops once the scans are back: while the
+  monitor is lost only to re-localise after a long blackout (``relocalising``,
+  :mod:`slam_uav.slam.relocalise`) or is recovering (its latest inputs call for a better
+  state), the re-localisation's own timeout decides;
+* the re-localisation failed (``relocalise_failed``: no scan located within
+  ``slam.relocalise.timeout_s``): it lands at once (``land_reason: "relocalise_failed"``).
 """
 
 from __future__ import annotations
@@ -40,6 +46,7 @@ class Failsafe:
         self._lost_since: float | None = None
         self._hold_xy: np.ndarray | None = None  # where this hold began, map frame, m
         self.holds = 0  # times the vehicle started holding
+        self.land_reason: str | None = None  # "lost_too_long" or "relocalise_failed"
 
     def lost(self, t: float) -> bool:
         """True while the planner must not fly (lost or landing); counts the hold time."""
@@ -50,9 +57,21 @@ class Failsafe:
             self._lost_since = t
             self._hold_xy = None
             self.holds += 1
-        if t - self._lost_since >= self.cfg.land_after_lost_s:
-            self.landing = True
+        if self.landing:
+            return True
+        if "relocalise_failed" in self.monitor.wanted_reasons:
+            self.landing, self.land_reason = True, "relocalise_failed"
+        elif t - self._lost_since >= self.cfg.land_after_lost_s and self._hold_clock_runs():
+            self.landing, self.land_reason = True, "lost_too_long"
         return True
+
+    def _hold_clock_runs(self) -> bool:
+        """The hold's limit applies: the latest inputs still call for ``lost`` for a reason
+        other than a pending re-localisation (or there were none yet)."""
+        m = self.monitor
+        if m.wanted is None:
+            return True
+        return m.wanted == "lost" and not set(m.wanted_reasons) <= {"relocalising"}
 
     def hold(self, altitude_m: float, anchor_xy_m: np.ndarray, xy_m: np.ndarray) -> VelocityCommand:
         """Fly to the hold point (or descend there, once landing), map frame, m: the
@@ -78,4 +97,9 @@ class Failsafe:
         )
 
     def summary(self) -> dict:
-        return {**self.monitor.summary(), "holds": self.holds, "landed": self.landing}
+        """``results.json``'s ``health`` block (:meth:`HealthMonitor.summary`), the holds,
+        whether it landed and, if it did, ``land_reason``."""
+        out = {**self.monitor.summary(), "holds": self.holds, "landed": self.landing}
+        if self.landing:
+            out["land_reason"] = self.land_reason
+        return out

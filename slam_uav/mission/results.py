@@ -76,7 +76,7 @@ def build_results(
         "health": health_results(vehicle),
         **flight_results(vehicle),
         "collision_events": collision_events(evaluation),
-        **fault_results(vehicle.sim, evaluation.trajectory),
+        **fault_results(vehicle.sim, evaluation.trajectory, relocalisations(vehicle)),
         "version": __version__,
         "commit": git_commit(),
     }
@@ -137,20 +137,37 @@ def collision_events(evaluation: VehicleEvaluation) -> list[dict[str, Any]]:
     return [{"t": round(te, 4), "link": name} for te, name in evaluation.collisions.events]
 
 
-def fault_results(sim: Simulator, truth: TrajectoryLog | None = None) -> dict[str, Any]:
+def fault_results(
+    sim: Simulator,
+    truth: TrajectoryLog | None = None,
+    relocalised: list[dict[str, Any]] | None = None,
+) -> dict[str, Any]:
     """``faults``: the configured faults (kind, ``t`` and ``t_end`` in sim s, the kind's
     arguments, ``fired``, ``applied``; :mod:`slam_uav.sim.faults`); no key in a clean run.
     With the vehicle's true trajectory ``truth`` (evaluation only) each also says how far the
     vehicle went from where it was when the fault began, while it lasted:
-    ``max_displacement_m`` (None for a fault without an end)."""
+    ``max_displacement_m`` (None for a fault without an end). A LIDAR blackout after which
+    the estimator re-localised (its ``relocalised`` records, :meth:`Estimator.relocalisations`)
+    also says ``relocalised`` (True / False / None: still trying) and ``relocalise_s``."""
     if sim.faults is None:
         return {}
     records = sim.faults.records()
-    if truth is not None:
-        for rec in records:
+    for rec in records:
+        if truth is not None:
             moved = max_displacement_m(truth, rec["t"], rec["t_end"])
             rec["max_displacement_m"] = None if moved is None else round(moved, 4)
+        if rec["kind"] == "lidar_blackout" and rec.get("t_end") is not None:
+            # the first scan after it (taken before its delivery: the scanner's latency)
+            after = [r for r in relocalised or [] if abs(r["t"] - rec["t_end"]) < 1.0]
+            if after:
+                rec["relocalised"] = after[0]["relocalised"]
+                rec["relocalise_s"] = after[0]["relocalise_s"]
     return {"faults": records}
+
+
+def relocalisations(vehicle: Vehicle) -> list[dict[str, Any]]:
+    """The estimator's re-localisation records (none without an estimator)."""
+    return [] if vehicle.estimator is None else vehicle.estimator.relocalisations()
 
 
 def flight_results(vehicle: Vehicle) -> dict[str, Any]:
@@ -182,5 +199,13 @@ def nav_stats(planner: Planner, safety: SafetyLayer, label: str = "planner") -> 
 
 def health_results(vehicle: Vehicle) -> dict[str, Any] | None:
     """The ``health`` block: seconds in ok / degraded / lost, the transitions with their
-    reasons, the final state, holds and whether the vehicle landed (None: no monitor)."""
-    return None if vehicle.failsafe is None else vehicle.failsafe.summary()
+    reasons, the final state, holds and whether the vehicle landed (and why), and, after a
+    long LIDAR blackout, ``relocalisations`` (:meth:`Estimator.relocalisations`; no key
+    without one). None: no monitor."""
+    if vehicle.failsafe is None:
+        return None
+    out = vehicle.failsafe.summary()
+    records = relocalisations(vehicle)
+    if records:
+        out["relocalisations"] = records
+    return out

@@ -185,10 +185,10 @@ class Estimator:
         """No scan for ``blackout_aid_after_s``: the epoch's fix corrects the motion filter
         (:mod:`slam_uav.slam.uwb_aid`); the ranges still wait for the graph."""
         after = self.cfg.slam.blackout_aid_after_s
-        scan, last_odom = self._last_scan, self._front.last_odom
-        if not (after > 0 and self.initialised and scan is not None and last_odom is not None):
+        scan_t, last_odom = self._front.last_scan_t, self._front.last_odom  # registered scans'
+        if not (after > 0 and self.initialised and scan_t is not None and last_odom is not None):
             return
-        if w.epoch.t - scan.t < after:
+        if w.epoch.t - scan_t < after:
             return
         flight = self.flight_estimate()
         body = np.array([flight.xy_m[0], flight.xy_m[1], flight.yaw_rad])
@@ -209,6 +209,9 @@ class Estimator:
         self._latest_t = scan.t
         self._last_scan = scan
         step = self._front.on_scan(scan)
+        if step is None:  # not registered: re-localising after a long blackout
+            self._scan_ms.append((time.perf_counter() - t0) * 1e3)
+            return
         if step.keyframe is not None:
             self._scans.add(step.keyframe.index, step.points_body)
             self._on_keyframe(step.keyframe.index, step.relative)
@@ -462,7 +465,16 @@ class Estimator:
             uwb_nis=nis,
             position_std_m=std,
             aligned=self.initialised,
+            relocalising=self._front.relocaliser.status,
         )
+
+    def relocalisations(self) -> list[dict]:
+        """One record per long LIDAR blackout (:mod:`slam_uav.slam.relocalise`): ``t`` (sim s)
+        of the first scan after it, ``blackout_s``, ``relocalised`` (True, False: timed out,
+        None: still trying), ``relocalise_s`` (s from ``t``), ``attempts``, the last
+        attempt's ``reason``, and once located the ``correction_m`` / ``correction_deg`` from
+        the prediction, the ``score`` and ``runner_up`` inlier fractions, the window."""
+        return [dict(r) for r in self._front.relocaliser.records]
 
     @property
     def has_odometry(self) -> bool:

@@ -32,6 +32,7 @@ from slam_uav.slam.drag_velocity import drag_velocity_level
 from slam_uav.slam.motion_filter import MotionState, PlanarMotionFilter, rotate_xy
 from slam_uav.slam.odometry import KeyframeSelector, ScanOdometry
 from slam_uav.slam.outputs import FlightEstimate
+from slam_uav.slam.relocalise import Relocaliser
 from slam_uav.slam.scan_filter import level_scan
 from slam_uav.types import Altitude, ImuSample, LidarScan
 
@@ -140,6 +141,8 @@ class FrontEnd:
         self._odometry = ScanOdometry(cfg.slam.odometry)
         self._selector = KeyframeSelector(cfg.slam.keyframes)
         self._motion = PlanarMotionFilter()
+        #: after a long blackout, scans are located in the map before they are registered
+        self.relocaliser = Relocaliser(cfg.slam.relocalise)
         self._blackout_after_s = cfg.slam.blackout_aid_after_s
         self._blackout_accel_sigma = cfg.slam.blackout_accel_sigma_mps2
         self._drag_sigma = cfg.slam.drag_velocity_sigma_mps
@@ -220,9 +223,10 @@ class FrontEnd:
 
     # ------------------------------------------------------------------ scans
 
-    def on_scan(self, scan: LidarScan) -> ScanStep:
+    def on_scan(self, scan: LidarScan) -> ScanStep | None:
         """Level and register one scan (with the state of its own time), correct the motion
-        filter, and select a keyframe."""
+        filter, and select a keyframe. None: the scan was not registered, as the first scans
+        after a long blackout are not until one is re-localised (:attr:`relocaliser`)."""
         snap = self._snapshot_at(scan.t)
         if snap is None:  # no IMU: the state now is all there is
             rot, yaw = self._attitude.rotation_level(), self._attitude.yaw()
@@ -232,7 +236,12 @@ class FrontEnd:
             motion_xy = snap.motion.position_m
         lidar_h = height + float(rot[2] @ self._lidar_off) if math.isfinite(height) else None
         pts = level_scan(scan, rot, lidar_h, self._odometry_cfg)
-        sensor_pose = self._odometry.register(pts, self._predicted_sensor_delta(motion_xy, yaw))
+        predicted = self._predicted_sensor_delta(motion_xy, yaw)
+        if self.relocaliser.needed(scan.t, self._last_scan_t):
+            predicted = self._relocalised_delta(scan.t, pts, predicted)
+            if predicted is None:
+                return None
+        sensor_pose = self._odometry.register(pts, predicted)
         body = se2.compose(sensor_pose, se2.inverse(self._mount))
         self.track.append(scan.t, body)
         self._last_scan_t = scan.t
@@ -248,6 +257,29 @@ class FrontEnd:
         record = KeyframeRecord(kf.index, scan.t, body, height)
         self.keyframes[kf.index] = record
         return ScanStep(scan.t, body, points_body, record, kf.relative)
+
+    def _relocalised_delta(
+        self, t: float, pts: np.ndarray, predicted: np.ndarray | None
+    ) -> np.ndarray | None:
+        """The level sensor frame's motion since the last registered scan (previous sensor
+        frame) as the re-localisation found it for the levelled points ``pts`` of time ``t``
+        (sensor frame, m), searched around the prediction ``predicted``; None: not (yet)."""
+        if predicted is None or self.last_odom is None:
+            return None
+        before = se2.compose(self.last_odom, self._mount)
+        pose = self.relocaliser.attempt(
+            t,
+            pts[:, :2],
+            self._odometry.map_points_xy(),
+            se2.compose(before, predicted),
+            self._motion.position_sigma_m,
+        )
+        return None if pose is None else se2.between(before, pose)
+
+    @property
+    def last_scan_t(self) -> float | None:
+        """The newest registered scan's time, s (None before the first)."""
+        return self._last_scan_t
 
     def _correct_motion(self, snap: _ImuSnapshot | None, odom_xy: np.ndarray) -> None:
         """Correct the motion filter with the odometry position of a scan taken at ``snap``'s

@@ -4,8 +4,10 @@ returned, how consistent the UWB ranges are with the estimate, how uncertain the
 
 * ``lost``: no IMU for ``imu_lost_s`` (nothing to fly on), no scan for ``lidar_lost_s`` (no
   odometry and no keyframes, so the UWB ranges cannot enter the graph either: the position is
-  the motion filter's dead reckoning), or a position standard deviation above
-  ``lost_position_std_m``.
+  the motion filter's dead reckoning), a position standard deviation above
+  ``lost_position_std_m``, or, after a long LIDAR blackout, scans that are back but not
+  re-localised yet (``relocalising``) or not within the timeout (``relocalise_failed``;
+  :mod:`slam_uav.slam.relocalise`): the pose is still the blackout's.
 * ``degraded``: no scan for ``lidar_stale_s``, no sonar for ``sonar_stale_s``, fewer than
   ``min_return_fraction`` of the beams returning, the median normalised innovation squared
   (NIS, :func:`nis_of`) of the last ``nis_window`` accepted ranges above ``max_nis`` (the
@@ -16,7 +18,9 @@ returned, how consistent the UWB ranges are with the estimate, how uncertain the
   is taken at once.
 
 :class:`HealthMonitor` keeps the time spent in each state and the transitions (with the
-reasons) for ``results.json``'s ``health`` block. The mission's failsafes read :attr:`state`.
+reasons) for ``results.json``'s ``health`` block. The mission's failsafes read :attr:`state`
+(and :attr:`~HealthMonitor.wanted_reasons`: what the latest inputs call for, before the
+hysteresis).
 """
 
 from __future__ import annotations
@@ -30,6 +34,8 @@ import numpy as np
 from slam_uav.config import HealthConfig
 
 STATES = ("ok", "degraded", "lost")
+RELOCALISE_REASONS = {"pending": "relocalising", "failed": "relocalise_failed"}
+"""The lost reason of each re-localisation status (:attr:`HealthInputs.relocalising`)."""
 _RANK = {s: i for i, s in enumerate(STATES)}
 
 
@@ -38,7 +44,9 @@ class HealthInputs:
     """What the estimator reports at sim time ``t`` (s): the times of the last messages it
     took (None: never), the latest scan's returning fraction, the recent UWB NIS (None:
     too few ranges), the position standard deviation (m, nan: not known) and whether the
-    map is aligned with the anchors."""
+    map is aligned with the anchors; ``relocalising``: after a long LIDAR blackout the scans
+    are back but not located yet (``"pending"``) or were not within the timeout
+    (``"failed"``; :mod:`slam_uav.slam.relocalise`), None otherwise."""
 
     t: float
     last_imu_t: float | None
@@ -49,6 +57,7 @@ class HealthInputs:
     uwb_nis: float | None
     position_std_m: float
     aligned: bool
+    relocalising: str | None = None
 
 
 def _age(t: float, last: float | None) -> float:
@@ -65,6 +74,8 @@ def assess(cfg: HealthConfig, x: HealthInputs) -> tuple[str, list[str]]:
         lost.append("lidar_stale" if uwb_age <= cfg.uwb_stale_s else "lidar_and_uwb_stale")
     if math.isfinite(x.position_std_m) and x.position_std_m > cfg.lost_position_std_m:
         lost.append("position_uncertain")
+    if x.relocalising is not None:  # no scan is registered: the pose is the blackout's
+        lost.append(RELOCALISE_REASONS[x.relocalising])
     if lost:
         return "lost", lost
     degraded = []
@@ -94,6 +105,11 @@ class HealthMonitor:
         self.time_in_s = dict.fromkeys(STATES, 0.0)
         self._last_t: float | None = None
         self._better_since: float | None = None
+        #: the state the latest inputs called for and its reasons (None before an update;
+        #: the hysteresis may keep a worse :attr:`state` for ``recover_s``, whose
+        #: :attr:`reasons` are then the old ones)
+        self.wanted: str | None = None
+        self.wanted_reasons: list[str] = []
 
     def update(self, x: HealthInputs) -> str:
         """The state after the inputs at ``x.t``."""
@@ -101,6 +117,7 @@ class HealthMonitor:
             self.time_in_s[self.state] += max(0.0, x.t - self._last_t)
         self._last_t = x.t
         wanted, why = assess(self.cfg, x)
+        self.wanted, self.wanted_reasons = wanted, why
         if _RANK[wanted] > _RANK[self.state]:
             self._move(x.t, wanted, why)
         elif _RANK[wanted] < _RANK[self.state]:

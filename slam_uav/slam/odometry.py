@@ -196,6 +196,10 @@ class ScanOdometry:
             kiss.last_delta = np.eye(4)
         kiss.last_pose = _planar(kiss.last_pose @ kiss.last_delta)
 
+    def map_points_xy(self) -> np.ndarray:
+        """The local map KISS-ICP registers against: (M, 2) points, odometry frame, m."""
+        return np.asarray(self._kiss.local_map.point_cloud()).reshape(-1, 3)[:, :2].copy()
+
     def durations_s(self) -> np.ndarray:
         """Wall time of every :meth:`register` call so far, s."""
         return np.array(self._durations)
