@@ -126,6 +126,8 @@ class RecordingHook:
             values[f"rotor_speed_{i}_rads"] = float(w)
         if vehicle.failsafe is not None:
             values["health_state"] = float(STATES.index(vehicle.failsafe.monitor.state))
+        if vehicle.estimator is not None and vehicle.estimator.relocalise_state is not None:
+            values["health_relocalise_state"] = vehicle.estimator.relocalise_state
         ranges = vehicle.estimator.range_stats() if vehicle.estimator is not None else None
         if ranges is not None and ranges.innovations_m:
             recent = np.asarray(ranges.innovations_m[-50:])

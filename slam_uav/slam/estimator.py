@@ -7,6 +7,8 @@
   height, KISS-ICP odometry, keyframes, and the IMU-driven motion filter the flight
   controller reads (:meth:`Estimator.flight_estimate`); late scans are processed with the
   state of their own time. A UWB epoch newer than the odometry waits for the scan of its time.
+  After a long LIDAR blackout the front end locates a scan in its map before any is
+  registered again (:mod:`~slam_uav.slam.relocalise`; :meth:`Estimator.relocalisations`).
 * range association (:mod:`~slam_uav.slam.range_association`): UWB ranges buffered until the
   keyframe after them exists, then checked (NLOS, one innovation gate) and attached to the
   keyframe nearest in time with a lever arm for the motion since it.
@@ -467,6 +469,15 @@ class Estimator:
             aligned=self.initialised,
             relocalising=self._front.relocaliser.status,
         )
+
+    @property
+    def relocalise_state(self) -> float | None:
+        """For the recording: None before any long blackout, then 0 (re-localised), 1
+        (pending) or 2 (failed) (:mod:`slam_uav.slam.relocalise`)."""
+        reloc = self._front.relocaliser
+        if not reloc.records:
+            return None
+        return float({None: 0, "pending": 1, "failed": 2}[reloc.status])
 
     def relocalisations(self) -> list[dict]:
         """One record per long LIDAR blackout (:mod:`slam_uav.slam.relocalise`): ``t`` (sim s)
