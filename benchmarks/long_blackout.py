@@ -54,7 +54,9 @@ def row(run: Path) -> str:
     health = r.get("health") or {}
     reloc = health.get("relocalisations") or []
     rel = "; ".join(
-        f"{x.get('relocalised')} {x.get('relocalise_s')} s {x.get('method', '')}" for x in reloc
+        f"{x['relocalised']} after {x['relocalise_s']} s ({x['attempts']} attempts), moved "
+        f"{x.get('correction_m')} m / {x.get('correction_deg')} deg"
+        for x in reloc
     )
     slam = r.get("slam") or {}
     cells = [
