@@ -113,3 +113,30 @@ def test_a_long_lidar_blackout_holds_relocalises_and_flies_on():
     (fault,) = results["faults"]
     assert fault["relocalised"] is True and fault["relocalise_s"] == rec["relocalise_s"]
     assert results["collisions"] == 0 and results["reason"] != "failsafe_land"
+
+
+@pytest.mark.slow
+def test_a_relocalisation_that_never_succeeds_lands_with_its_reason():
+    """The same blackout with every fit refused (an ambiguity margin of 1: any runner-up,
+    even none, is as good as the best): no scan is registered after the blackout, the
+    vehicle holds for slam.relocalise.timeout_s, then lands (failsafe_land, land_reason
+    relocalise_failed) without a collision; the records say relocalised false."""
+    start, length = 12.0, 6.0
+    cfg = load_config(
+        None,
+        ["seed=0", "mission.max_time_s=40", "slam.relocalise.ambiguity_margin=1.0"],
+        faults=[f"lidar_blackout@{start}:{length}"],
+    )
+    results = Mission(load_world_spec("small"), "target", 0, cfg).run().results
+    health = results["health"]
+    (rec,) = health["relocalisations"]
+    timeout = cfg.slam.relocalise.timeout_s
+    assert rec["relocalised"] is False and rec["relocalise_s"] == pytest.approx(timeout, abs=0.06)
+    assert rec["attempts"] >= timeout / cfg.slam.relocalise.interval_s
+    assert rec["reason"].startswith("ambiguous")
+    failed = [m for m in health["transitions"] if "relocalise_failed" in m["reasons"]]
+    assert health["landed"] and health["land_reason"] == "relocalise_failed"
+    assert health["final"] == "lost" and not failed  # lost all along: no new transition
+    assert results["reason"] == "failsafe_land" and results["collisions"] == 0
+    assert results["faults"][0]["relocalised"] is False
+    assert results["sim_time_s"] < start + length + timeout + 10.0
