@@ -7,6 +7,8 @@
   height, KISS-ICP odometry, keyframes, and the IMU-driven motion filter the flight
   controller reads (:meth:`Estimator.flight_estimate`); late scans are processed with the
   state of their own time. A UWB epoch newer than the odometry waits for the scan of its time.
+  After a long LIDAR blackout the front end locates a scan in its map before any is
+  registered again (:mod:`~slam_uav.slam.relocalise`; :meth:`Estimator.relocalisations`).
 * range association (:mod:`~slam_uav.slam.range_association`): UWB ranges buffered until the
   keyframe after them exists, then checked (NLOS, one innovation gate) and attached to the
   keyframe nearest in time with a lever arm for the motion since it.
@@ -185,10 +187,10 @@ class Estimator:
         """No scan for ``blackout_aid_after_s``: the epoch's fix corrects the motion filter
         (:mod:`slam_uav.slam.uwb_aid`); the ranges still wait for the graph."""
         after = self.cfg.slam.blackout_aid_after_s
-        scan, last_odom = self._last_scan, self._front.last_odom
-        if not (after > 0 and self.initialised and scan is not None and last_odom is not None):
+        scan_t, last_odom = self._front.last_scan_t, self._front.last_odom  # registered scans'
+        if not (after > 0 and self.initialised and scan_t is not None and last_odom is not None):
             return
-        if w.epoch.t - scan.t < after:
+        if w.epoch.t - scan_t < after:
             return
         flight = self.flight_estimate()
         body = np.array([flight.xy_m[0], flight.xy_m[1], flight.yaw_rad])
@@ -209,6 +211,9 @@ class Estimator:
         self._latest_t = scan.t
         self._last_scan = scan
         step = self._front.on_scan(scan)
+        if step is None:  # not registered: re-localising after a long blackout
+            self._scan_ms.append((time.perf_counter() - t0) * 1e3)
+            return
         if step.keyframe is not None:
             self._scans.add(step.keyframe.index, step.points_body)
             self._on_keyframe(step.keyframe.index, step.relative)
@@ -462,7 +467,25 @@ class Estimator:
             uwb_nis=nis,
             position_std_m=std,
             aligned=self.initialised,
+            relocalising=self._front.relocaliser.status,
         )
+
+    @property
+    def relocalise_state(self) -> float | None:
+        """For the recording: None before any long blackout, then 0 (re-localised), 1
+        (pending) or 2 (failed) (:mod:`slam_uav.slam.relocalise`)."""
+        reloc = self._front.relocaliser
+        if not reloc.records:
+            return None
+        return float({None: 0, "pending": 1, "failed": 2}[reloc.status])
+
+    def relocalisations(self) -> list[dict]:
+        """One record per long LIDAR blackout (:mod:`slam_uav.slam.relocalise`): ``t`` (sim s)
+        of the first scan after it, ``blackout_s``, ``relocalised`` (True, False: timed out,
+        None: still trying), ``relocalise_s`` (s from ``t``), ``attempts``, the last
+        attempt's ``reason``, and once located the ``correction_m`` / ``correction_deg`` from
+        the prediction, the ``score`` and ``runner_up`` inlier fractions, the window."""
+        return [dict(r) for r in self._front.relocaliser.records]
 
     @property
     def has_odometry(self) -> bool:
