@@ -30,6 +30,7 @@ from slam_uav.io.map_server import write_map
 from slam_uav.io.relations import read_relations
 from slam_uav.io.tum import write_tum
 from slam_uav.mission.outputs import prepare_output_dir
+from slam_uav.mission.recording import yaw_quaternions
 from slam_uav.provenance import git_commit
 from slam_uav.slam import se2
 from slam_uav.slam.laser_slam import LaserSlam, LaserSlamConfig
@@ -187,9 +188,7 @@ def _results(log, options, slam, t, robot, relations, wall_s) -> dict:
 
 def _write(out_dir: Path, t, robot, builder: MapBuilder, results: dict) -> None:
     xyz = np.column_stack((robot[:, :2], np.zeros(len(robot))))
-    half = 0.5 * robot[:, 2]
-    quat = np.column_stack((np.zeros((len(robot), 2)), np.sin(half), np.cos(half)))
-    write_tum(out_dir / "trajectory.tum", t, xyz, quat)
+    write_tum(out_dir / "trajectory.tum", t, xyz, yaw_quaternions(robot[:, 2]))
     grid = builder.grid
     write_map(out_dir, grid.values(), grid.origin_xy_m, grid.resolution_m)
     atomic_write_text(out_dir / "results.json", json.dumps(_finite(results), indent=2) + "\n")

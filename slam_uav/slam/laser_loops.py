@@ -78,7 +78,6 @@ class LaserLoopCloser:
         self.cfg = cfg
         self.edges: list[tuple[int, int]] = []
         self.attempts = 0
-        self.rejected = 0
         self.rejections: dict[str, int] = {}  # why, how often
         self._places = PlaceIndex(cfg.places)
         self.place_candidates = 0
@@ -196,7 +195,6 @@ class LaserLoopCloser:
         moved = float(np.hypot(*(res.pose[:2] - guess[:2])))
         why = _rejection(res, overlap, moved, radius, cfg)
         if why:
-            self.rejected += 1
             self.rejections[why] = self.rejections.get(why, 0) + 1
             return None
         return res.pose

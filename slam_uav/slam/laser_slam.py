@@ -15,7 +15,7 @@ scan's laser frame). Scans are ``(N, 2)`` points in the laser frame, m, in beam 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -83,6 +83,7 @@ class LaserSlam:
         self._last_delta = np.zeros(3)
         self._prev_odom: np.ndarray | None = None
         self._kiss = _kiss_odometry() if cfg.scan_matcher == "kiss" else None
+        self._matcher_cfg = _prior_widened(cfg) if not odometry else cfg.matcher
         self.failed_matches = 0
 
     @property
@@ -119,14 +120,7 @@ class LaserSlam:
         return se2.compose(self._pose, step)
 
     def _line_step(self, pts: np.ndarray, prior: np.ndarray) -> np.ndarray:
-        cfg = self.cfg.matcher
-        if not self._use_odometry:  # a constant-velocity guess is worth less than odometry
-            k = self.cfg.no_odometry_prior_scale
-            cfg = MatcherConfig(
-                **{**cfg.__dict__, "prior_sigma_xy_m": cfg.prior_sigma_xy_m * k,
-                   "prior_sigma_yaw_rad": cfg.prior_sigma_yaw_rad * k}
-            )  # fmt: skip
-        res = match(pts, self._target, prior, prior, cfg)
+        res = match(pts, self._target, prior, prior, self._matcher_cfg)
         if not res.ok:
             self.failed_matches += 1
         return res.pose
@@ -178,6 +172,15 @@ class LaserSlam:
         t = np.array([r.t for r in self._records])
         poses = [se2.compose(self._kf_odom[r.keyframe], r.relative) for r in self._records]
         return t, np.array(poses).reshape(-1, 3)
+
+
+def _prior_widened(cfg: LaserSlamConfig) -> MatcherConfig:
+    """The matcher's config with its prior sigmas scaled by ``no_odometry_prior_scale``: a
+    constant-velocity guess is worth less than wheel odometry."""
+    k, m = cfg.no_odometry_prior_scale, cfg.matcher
+    return replace(
+        m, prior_sigma_xy_m=m.prior_sigma_xy_m * k, prior_sigma_yaw_rad=m.prior_sigma_yaw_rad * k
+    )
 
 
 def _kiss_odometry():

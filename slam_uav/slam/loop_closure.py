@@ -91,10 +91,14 @@ def voxel_downsample_xy(points_xy: np.ndarray, voxel_m: float) -> np.ndarray:
     if pts.shape[0] == 0 or voxel_m <= 0.0:
         return pts
     cells = np.floor(pts / voxel_m).astype(np.int64)
-    _, inverse, counts = np.unique(cells, axis=0, return_inverse=True, return_counts=True)
-    inverse = inverse.reshape(-1)
-    sums = np.zeros((counts.size, 2))
-    np.add.at(sums, inverse, pts)
+    cells -= cells.min(axis=0)
+    # one integer per cell, ordered as the (x, y) cell pairs are: np.unique on them is the
+    # lexicographic unique of the pairs, several times faster than np.unique(axis=0)
+    keys = cells[:, 0] * (int(cells[:, 1].max()) + 1) + cells[:, 1]
+    _, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
+    sums = np.column_stack(
+        [np.bincount(inverse, weights=pts[:, k], minlength=counts.size) for k in range(2)]
+    )
     return sums / counts[:, None]
 
 

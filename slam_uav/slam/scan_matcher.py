@@ -28,6 +28,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from slam_uav.slam import se2
+from slam_uav.slam.loop_closure import voxel_downsample_xy
 
 NORMAL_NEIGHBOURS = 6
 """Submap points whose line is fitted to estimate one normal (the point included)."""
@@ -88,7 +89,7 @@ class LineMap:
         pts = np.asarray(points_xy, dtype=np.float64).reshape(-1, 2)
         pts = pts[np.isfinite(pts).all(axis=1)]
         if voxel_m > 0.0 and len(pts):
-            pts = _voxel_mean(pts, voxel_m)
+            pts = voxel_downsample_xy(pts, voxel_m)
         self.points = pts
         self.normals = np.zeros_like(pts)
         self.is_line = np.zeros(len(pts), dtype=bool)
@@ -111,18 +112,6 @@ def _pca_lines(nb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     half_trace, root = 0.5 * (sxx + syy), np.hypot(0.5 * (sxx - syy), sxy)
     curvature = (half_trace - root) / np.maximum(sxx + syy, 1e-12)
     return np.column_stack((-np.sin(theta), np.cos(theta))), curvature
-
-
-def _voxel_mean(pts: np.ndarray, voxel_m: float) -> np.ndarray:
-    """The mean point of every occupied ``voxel_m`` square (ordered by cell)."""
-    cells = np.floor(pts / voxel_m).astype(np.int64)
-    cells -= cells.min(axis=0)
-    keys = cells[:, 0] * (int(cells[:, 1].max()) + 1) + cells[:, 1]  # one int per cell
-    _, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
-    sums = np.column_stack(
-        [np.bincount(inverse, weights=pts[:, k], minlength=counts.size) for k in range(2)]
-    )
-    return sums / counts[:, None]
 
 
 def _line_normals(pts: np.ndarray, tree: cKDTree) -> tuple[np.ndarray, np.ndarray]:

@@ -38,10 +38,7 @@ def record_laser_replay(path: Path, log, slam, t: np.ndarray, poses: np.ndarray,
             rec.log_est_pose(t[i] - t0, i, xyz[i], quats[i])
             if t[i] - last_scan_t >= SCAN_LOG_PERIOD_S:
                 last_scan_t = t[i]
-                r, a = scan.ranges_m, scan.angles_rad
-                ok = np.isfinite(r)
-                pts = np.column_stack((r[ok] * np.cos(a[ok]), r[ok] * np.sin(a[ok]), 0 * r[ok]))
-                rec.log_scan(t[i] - t0, i, pts)
+                rec.log_scan(t[i] - t0, i, scan.points_sensor())
         end, frame = float(t[-1] - t0), len(t) - 1
         rec.log_est_path(end, xyz, frame)
         kf = slam.keyframe_poses
