@@ -9,10 +9,15 @@ matcher from the estimate's relative pose (no prior). A match is accepted when t
 overlap (``min_overlap`` of the new one's points within ``overlap_distance_m`` of the old one's),
 fit (``max_rmse_m``), constrains every direction (``min_weakest_points``: a
 corridor seen from inside slides along itself) and moved the estimate by no more than the
-search radius. When the covariance is too wide to gate (``max_position_sigma_m``: after a long
-loop without closure), the place-recognition index (:mod:`slam_uav.slam.place_recognition`,
-every ``place_every_keyframes``-th keyframe's local submap) proposes old keyframes and the
-relative pose, and the same match verifies them within ``place_radius_m`` of its proposal.
+search radius. Every closure, gated or proposed, must also agree with the estimate within the
+drift the graph path between its keyframes allows (:mod:`slam_uav.slam.travel_graph`:
+``drift_base_m + drift_fraction`` times the travel in position, ``heading_drift_base_rad +
+heading_drift_rad_per_m`` times it in heading). When the covariance is too wide to gate
+(``max_position_sigma_m``: after a long loop without closure), the place-recognition index
+(:mod:`slam_uav.slam.place_recognition`, every ``place_every_keyframes``-th keyframe's local
+submap) proposes old keyframes and the relative pose, and the same match verifies them within
+``place_radius_m`` of its proposal. The drift gate is what refuses a repetitive building's
+look-alikes there (ACES: corridors matched turned by 90 or 180 degrees, or 13 m along).
 
 Frames: keyframe poses ``(x, y, yaw)`` (m, m, rad), map frame; scans ``(N, 2)`` m in their
 keyframe's laser frame.
@@ -29,6 +34,7 @@ from slam_uav.slam.factor_graph import PoseGraph
 from slam_uav.slam.loop_closure import ScanStore, position_sigma_m
 from slam_uav.slam.place_recognition import PlaceConfig, PlaceIndex
 from slam_uav.slam.scan_matcher import LineMap, MatcherConfig, match
+from slam_uav.slam.travel_graph import TravelGraph
 
 
 @dataclass(frozen=True)
@@ -55,6 +61,11 @@ class LoopConfig:
     place_pair_keyframes: int = 30
     place_pair_m: float = 0.3
     place_pair_rad: float = 0.05
+    drift_base_m: float = 1.0
+    drift_fraction: float = 0.1
+    heading_drift_base_rad: float = 0.1
+    heading_drift_rad_per_m: float = 0.02
+    turn_travel_m_per_rad: float = 0.5
     places: PlaceConfig = field(default_factory=PlaceConfig)
     matcher: MatcherConfig = field(
         default_factory=lambda: MatcherConfig(max_correspondence_m=1.0, coarse_iterations=15)
@@ -84,6 +95,12 @@ class LaserLoopCloser:
         self.place_closures = 0
         self._recent_places: list[tuple[int, int, np.ndarray]] = []  # verified, to confirm
         self._added: set[tuple[int, int]] = set()
+        self._travel = TravelGraph(cfg.turn_travel_m_per_rad)
+        self._travel_k: tuple[int, np.ndarray] | None = None  # (k, travel from k), cached
+
+    def add_step(self, k: int, delta_xy_yaw: np.ndarray) -> None:
+        """Keyframe ``k``'s odometry step from ``k - 1`` (``(dx, dy, dyaw)``, m, rad)."""
+        self._travel.add_step(k, delta_xy_yaw)
 
     def try_close(self, k: int, graph: PoseGraph, scans: ScanStore) -> int:
         """Attempt closures from keyframe ``k`` (just added and updated); closures added."""
@@ -179,6 +196,8 @@ class LaserLoopCloser:
         graph.add_loop_closure(c, k, delta, sigmas)
         self.edges.append((c, k))
         self._added.add((c, k))
+        self._travel.add_link(c, k)
+        self._travel_k = None
 
     def _match(self, c, k, poses, scans, radius, guess) -> np.ndarray | None:
         """Keyframe ``k``'s pose in ``c``'s frame by the submap match from ``guess``; None
@@ -194,10 +213,25 @@ class LaserLoopCloser:
         overlap = _overlap(source, target, res.pose, cfg.overlap_distance_m)
         moved = float(np.hypot(*(res.pose[:2] - guess[:2])))
         why = _rejection(res, overlap, moved, radius, cfg)
+        if not why and not self._within_drift(c, k, res.pose, poses):
+            why = "beyond the drift of the graph path"
         if why:
             self.rejections[why] = self.rejections.get(why, 0) + 1
             return None
         return res.pose
+
+    def _within_drift(self, c: int, k: int, delta: np.ndarray, poses: np.ndarray) -> bool:
+        """Whether closure ``delta`` (``k`` in ``c``'s frame) is within the drift the graph's
+        shortest path from ``c`` to ``k`` allows of the estimate's relative pose."""
+        cfg = self.cfg
+        if self._travel_k is None or self._travel_k[0] != k:
+            self._travel_k = (k, self._travel.travel_from(k))
+        travel = float(self._travel_k[1][c])
+        error = se2.between(se2.between(poses[c], poses[k]), delta)
+        return bool(
+            np.hypot(error[0], error[1]) <= cfg.drift_base_m + cfg.drift_fraction * travel
+            and abs(error[2]) <= cfg.heading_drift_base_rad + cfg.heading_drift_rad_per_m * travel
+        )
 
 
 def _overlap(source: np.ndarray, target: LineMap, pose: np.ndarray, within_m: float) -> float:

@@ -146,7 +146,9 @@ class LaserSlam:
         if k == 0:
             self.graph.add_first_pose(t, np.zeros(3))
         else:
-            self.graph.add_keyframe(k, t, se2.between(self._kf_odom[-1], pose))
+            step = se2.between(self._kf_odom[-1], pose)
+            self.graph.add_keyframe(k, t, step)
+            self.loops.add_step(k, step)
         self.graph.update()
         self._kf_odom.append(pose.copy())
         self.scans.add(k, pts)
