@@ -13,7 +13,9 @@ search radius. Every closure, gated or proposed, must also agree with the estima
 drift the graph path between its keyframes allows (:mod:`slam_uav.slam.travel_graph`:
 ``drift_base_m + drift_fraction`` times the travel in position, ``heading_drift_base_rad +
 heading_drift_rad_per_m`` times it in heading). When the covariance is too wide to gate
-(``max_position_sigma_m``: after a long loop without closure), the place-recognition index
+(``max_position_sigma_m``: after a long loop without closure), the search still tries the old
+keyframes within ``max_search_radius_m`` (the estimate is often better than its covariance
+says), and if none is accepted the place-recognition index
 (:mod:`slam_uav.slam.place_recognition`, every ``place_every_keyframes``-th keyframe's local
 submap) proposes old keyframes and the relative pose, and the same match verifies them within
 ``place_radius_m`` of its proposal. The drift gate is what refuses a repetitive building's
@@ -114,10 +116,16 @@ class LaserLoopCloser:
             return 0
         poses = graph.poses() if poses is None else poses
         sigma = position_sigma_m(graph.covariance(k))
-        if sigma > cfg.max_position_sigma_m:
-            return self._try_place(k, poses, scans, graph)
-        if not gated_turn:
-            return 0
+        wide = sigma > cfg.max_position_sigma_m
+        added = self._try_gated(k, poses, scans, graph, sigma) if gated_turn else 0
+        if wide and not added:
+            added = self._try_place(k, poses, scans, graph)
+        return added
+
+    def _try_gated(self, k, poses, scans, graph, sigma: float) -> int:
+        """Old keyframes within ``search_radius_m + search_sigmas * sigma`` of the estimate
+        (at most ``max_search_radius_m``), nearest first, verified from the estimate."""
+        cfg = self.cfg
         radius = min(cfg.search_radius_m + cfg.search_sigmas * sigma, cfg.max_search_radius_m)
         old = poses[: k - cfg.min_keyframe_gap + 1]
         d = np.hypot(*(old[:, :2] - poses[k, :2]).T)

@@ -49,17 +49,21 @@ class MatcherConfig:
     """The matcher's parameters (units in the names); the defaults serve every log.
 
     ``point_sigma_m`` is a point-to-line residual's standard deviation and the Huber kernel's
-    width; ``prior_sigma_xy_m`` / ``prior_sigma_yaw_rad`` the prediction's per scan.
+    width; ``prior_sigma_xy_m`` / ``prior_sigma_yaw_rad`` the prediction's per scan. The
+    translation prior (0.02 m a scan) holds the scan to the wheel odometry where the walls do
+    not (a corridor's axis; a person walking by once pulled ACES's match 0.27 m backwards while
+    the wheels rolled 6 cm forwards); the wheels are the weak part in heading, so that prior
+    stays loose. ``submap_voxel_m`` thins the submap before its normals are fitted.
     """
 
     max_correspondence_m: float = 0.5
     final_correspondence_m: float = 0.2
     point_sigma_m: float = 0.03
-    prior_sigma_xy_m: float = 0.05
+    prior_sigma_xy_m: float = 0.02
     prior_sigma_yaw_rad: float = 0.02
     max_iterations: int = 30
     coarse_iterations: int = 10
-    submap_voxel_m: float = 0.03
+    submap_voxel_m: float = 0.05
 
 
 @dataclass(frozen=True)
