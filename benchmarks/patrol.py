@@ -2,10 +2,13 @@
 
 A planner plugin (``--nav benchmarks.patrol:PatrolPlanner`` from the repository root): it
 flies the built-in target planner until that declares the map explored (or gives up), then
-re-flies the route of the destinations the exploration reached, in the order it reached them
-and round again, each leg an A* path on the ESTIMATED map (the planning lattice of the target
-planner's settings). Like every planner it reads only the estimated pose and map: ground
-truth stays with the evaluation. It never ends the run itself (the time limit does).
+re-flies the exploration's own track (its estimated positions, one every ``min_leg_m``), in the
+order it flew them and round again, each leg an A* path on the ESTIMATED map (the planning
+lattice of the target planner's settings). The track, not the destinations reached: on the
+60 m x 60 m office the destinations listed as visited left a route of one point (the target
+planner does not list the spots of its explored check's approaches), and the patrol turned on
+the spot for the last 920 s of the hour. Like every planner it reads only the estimated pose
+and map: ground truth stays with the evaluation. It never ends the run itself (the time limit does).
 
 Frames: the estimator's map frame, m; times sim s.
 """
@@ -47,6 +50,7 @@ class PatrolPlanner:
         self.cfg, self.altitude_m = cfg, altitude_m
         self.explorer = TargetPlanner(cfg, altitude_m)
         self.route = np.zeros((0, 2))  # the patrol's points, map frame, m
+        self.track: list[np.ndarray] = []  # the exploration's positions, min_leg_m apart
         self.next_point = 0
         self.path = np.zeros((0, 2))
         self.leg_start_t = 0.0
@@ -60,6 +64,9 @@ class PatrolPlanner:
 
     def step(self, inp: NavInput) -> VelocityCommand:
         if self.patrol_start_t is None:
+            here = np.array([inp.pose.x, inp.pose.y])
+            if not self.track or math.dist(here, self.track[-1]) >= self.cfg.min_leg_m:
+                self.track.append(here)
             cmd = self.explorer.step(inp)
             if not self.explorer.done:
                 return cmd
@@ -68,11 +75,7 @@ class PatrolPlanner:
 
     def _start_patrol(self, inp: NavInput) -> None:
         self.patrol_start_t = inp.t
-        pts: list[np.ndarray] = []
-        for p in self.explorer.visited:
-            if not pts or math.dist(p, pts[-1]) >= self.cfg.min_leg_m:
-                pts.append(np.asarray(p, dtype=float))
-        self.route = np.array(pts).reshape(-1, 2)
+        self.route = np.array(self.track).reshape(-1, 2)
 
     def _patrol(self, inp: NavInput) -> VelocityCommand:
         here = np.array([inp.pose.x, inp.pose.y])
@@ -115,6 +118,8 @@ class PatrolPlanner:
 
     def reframe(self, old_in_new: np.ndarray) -> None:
         self.explorer.reframe(old_in_new)
+        if self.track:
+            self.track = list(transform_xy(old_in_new, np.array(self.track)))
         if len(self.route):
             self.route = transform_xy(old_in_new, self.route)
         if len(self.path):
