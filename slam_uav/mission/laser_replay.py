@@ -178,7 +178,10 @@ def _results(log, options, slam, t, robot, relations, wall_s) -> dict:
         "place_closures": slam.loops.place_closures,
         "failed_matches": slam.failed_matches,
         "wall_time_s": wall_s,
-        "real_time_factor": log.duration_s / wall_s if wall_s > 0 else math.nan,
+        # a log whose stamps are all equal (one test log's are 0) has no duration to compare
+        "real_time_factor": (
+            log.duration_s / wall_s if wall_s > 0 and log.duration_s > 0 else math.nan
+        ),
         "commit": git_commit(),
     }
     if relations is not None:
