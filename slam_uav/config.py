@@ -605,6 +605,17 @@ class SafetyConfig(Section):
     map_radius_m: float = Field(
         1.5, ge=0.0, le=10.0, description="occupied map cells this near also count (blind zone)"
     )
+    push_speed_mps: float = Field(
+        0.5,
+        ge=0.0,
+        le=3.0,
+        description="inside the clearance, the speed away from a return at push_depth_m in "
+        "(a gust that carries the vehicle in is flown back out; 0: only the slow zone's gentle "
+        "slope, the layer before issue 18's wind runs)",
+    )
+    push_depth_m: float = Field(
+        0.1, gt=0.0, le=1.0, description="depth inside the clearance of the full push_speed_mps"
+    )
     team_margin_m: float = Field(
         0.45,
         ge=0.0,

@@ -6,9 +6,12 @@ returns of the latest scan and the occupied cells of the estimated map within
 the vehicle; elsewhere they duplicate the scan). For each obstacle point at
 distance ``d`` in direction ``u`` (from the body centre) the speed toward it, ``v . u``, may be
 at most ``v_ref * clip((d - clearance) / slow_zone, -push, 1)``: full speed far away, zero at
-the clearance, a gentle push away inside it. The most violated constraint is removed by
-taking the excess off along ``u`` (so a command into a wall is slowed, one at a glancing
-angle is deflected along it), a few times over. Work is proportional to the scan.
+the clearance, a push away inside it, at least ``push_speed * min(1, (clearance - d) /
+push_depth)``. The slow zone's slope alone pushes at a few cm/s a few cm inside, which a
+gust outruns (wind at 1 m/s with 2 m/s gusts carried map2 start 5 from 0.45 m into a
+barrier over 1.3 s while the command pushed at 0.05 m/s). The most violated constraint is
+removed by taking the excess off along ``u`` (so a command into a wall is slowed, one at a
+glancing angle is deflected along it), a few times over. Work is proportional to the scan.
 
 In a team, each teammate heard from is an obstacle too: the nearest point of a disc of
 ``team_margin_m`` around its reported position (the LIDAR sees its airframe as well, but not
@@ -103,8 +106,7 @@ class SafetyLayer:
         c, s = math.cos(pose.yaw), math.sin(pose.yaw)
         vb = np.array([c * cmd.vx_mps + s * cmd.vy_mps, -s * cmd.vx_mps + c * cmd.vy_mps])
         v_ref = max(math.hypot(*vb), MIN_REF_SPEED_MPS)
-        ratio = (d - self.cfg.clearance_m) / self.cfg.slow_zone_m
-        allowed = v_ref * np.clip(ratio, -PUSH_FRACTION, 1.0)
+        allowed = self._allowed_speed(d, v_ref)
         changed = False
         for _ in range(PASSES):
             excess = u @ vb - allowed
@@ -118,6 +120,17 @@ class SafetyLayer:
         self.interventions += 1
         vx, vy = c * vb[0] - s * vb[1], s * vb[0] + c * vb[1]
         return VelocityCommand(float(vx), float(vy), cmd.altitude_m, cmd.yaw_rate_rps, "world")
+
+    def _allowed_speed(self, d: np.ndarray, v_ref: float) -> np.ndarray:
+        """The largest speed toward each obstacle at distance ``d`` (m) from the body centre,
+        m/s (negative: away from it) for a command of reference speed ``v_ref`` m/s."""
+        cfg = self.cfg
+        allowed = v_ref * np.clip((d - cfg.clearance_m) / cfg.slow_zone_m, -PUSH_FRACTION, 1.0)
+        inside = d < cfg.clearance_m
+        if cfg.push_speed_mps > 0.0 and inside.any():
+            depth = np.minimum((cfg.clearance_m - d[inside]) / cfg.push_depth_m, 1.0)
+            allowed[inside] = np.minimum(allowed[inside], -cfg.push_speed_mps * depth)
+        return allowed
 
 
 def _occupied_near(grid: OccupancyGrid, pose: Pose2, radius_m: float) -> np.ndarray:

@@ -56,3 +56,33 @@ def test_too_close_pushes_away():
         VelocityCommand(0.0, 0.0, 1.0, 0.0, "world"), Pose2(0.0, 0.0, 0.0), wall_scan(0.3), None
     )
     assert out.vx_mps < 0.0
+
+
+def test_inside_the_clearance_the_push_outruns_a_gust():
+    """A vehicle carried 0.1 m inside the clearance is sent back out at push_speed_mps, not at
+    the slow zone's few cm/s; deeper in (the wall's oblique returns push too, one pass each),
+    not slower; push_speed_mps=0 keeps the gentle slope."""
+    cfg = SafetyConfig()
+    hover = VelocityCommand(0.0, 0.0, 1.0, 0.0, "world")
+    here = Pose2(0.0, 0.0, 0.0)
+    out = SafetyLayer(cfg).filter(hover, here, wall_scan(cfg.clearance_m - cfg.push_depth_m), None)
+    assert out.vx_mps == np.float64(-cfg.push_speed_mps)
+    deeper = SafetyLayer(cfg).filter(hover, here, wall_scan(cfg.clearance_m - 0.2), None)
+    assert -2 * cfg.push_speed_mps < deeper.vx_mps <= out.vx_mps
+    half = SafetyLayer(cfg).filter(hover, here, wall_scan(cfg.clearance_m - 0.05), None)
+    assert math.isclose(half.vx_mps, -0.5 * cfg.push_speed_mps)
+    gentle = cfg.model_copy(update={"push_speed_mps": 0.0})
+    slope = SafetyLayer(gentle).filter(hover, here, wall_scan(cfg.clearance_m - 0.1), None)
+    assert -0.05 < slope.vx_mps < 0.0
+
+
+def test_outside_the_clearance_the_push_changes_nothing():
+    """Beyond the clearance the firm push leaves the slow zone's limit exactly as it was."""
+    cmd = VelocityCommand(1.0, 0.3, 1.0, 0.0, "world")
+    here = Pose2(0.0, 0.0, 0.2)
+    firm = SafetyLayer(SafetyConfig())
+    gentle = SafetyLayer(SafetyConfig(push_speed_mps=0.0))
+    for d in (0.46, 0.6, 0.95, 1.4):
+        assert firm.filter(cmd, here, wall_scan(d), None) == gentle.filter(
+            cmd, here, wall_scan(d), None
+        )
