@@ -1,7 +1,9 @@
 """Loop closure: find old keyframes near the estimate and register scans against them.
 
 This is the only module that imports open3d, and it does so lazily (:func:`import_open3d`),
-so importing :mod:`slam_uav.slam` costs nothing until a registration actually runs.
+so importing :mod:`slam_uav.slam` costs nothing until a registration actually runs. open3d
+estimates the target's normals; the ICP itself is :mod:`slam_uav.slam.point_to_plane`
+(open3d's iteration, but repeatable).
 
 Frames and units: a keyframe scan is a levelled 2D point set in that keyframe's body frame
 (x forward, y left, m). A planar pose or relative pose is ``(x_m, y_m, yaw_rad)``; a "delta"
@@ -25,6 +27,7 @@ import numpy as np
 
 from slam_uav.config import LoopClosureConfig
 from slam_uav.slam import se2
+from slam_uav.slam.point_to_plane import IcpResult, icp_point_to_plane
 
 SCAN_VOXEL_M = 0.05
 """Default voxel edge for stored keyframe scans, m (bounds memory, keeps wall detail)."""
@@ -269,16 +272,23 @@ def _with_wall_normals(o3d: ModuleType, cloud):
     return cloud
 
 
-def _run_icp(o3d: ModuleType, source_xy, target_xy, init: np.ndarray, max_corr_m: float):
-    """Point-to-plane ICP of the extruded clouds from ``init`` (4x4); open3d's result."""
-    reg = o3d.pipelines.registration
+def _run_icp(
+    o3d: ModuleType, source_xy, target_xy, init: np.ndarray, max_corr_m: float
+) -> IcpResult:
+    """Point-to-plane ICP of the extruded clouds from ``init`` (4x4): open3d's normals of the
+    target, then :func:`~slam_uav.slam.point_to_plane.icp_point_to_plane` (open3d's iteration,
+    repeatable)."""
     source = _extruded_cloud(o3d, source_xy)
     target = _with_wall_normals(o3d, _extruded_cloud(o3d, target_xy))
-    criteria = reg.ICPConvergenceCriteria(
-        relative_fitness=1e-6, relative_rmse=1e-6, max_iteration=ICP_MAX_ITERATIONS
-    )
-    return reg.registration_icp(
-        source, target, max_corr_m, init, reg.TransformationEstimationPointToPlane(), criteria
+    return icp_point_to_plane(
+        np.asarray(source.points),
+        np.asarray(target.points),
+        np.asarray(target.normals),
+        max_corr_m,
+        init,
+        relative_fitness=1e-6,
+        relative_rmse=1e-6,
+        max_iterations=ICP_MAX_ITERATIONS,
     )
 
 
@@ -331,15 +341,15 @@ def register_scans(
         return LoopClosureResult(False, init.copy(), 0.0, math.nan, f"too few points ({n})")
     o3d = import_open3d()
     res = _run_icp(o3d, src, tgt, matrix_from_se2(init), cfg.max_correspondence_m)
-    # open3d's threaded reductions make the last bits of the result vary from run to run
-    # (~1e-15, also with OMP_NUM_THREADS=1); rounding them off keeps a seed's run repeatable
-    transform = _settled(np.asarray(res.transformation), ROUND_DECIMALS)
+    # the ICP repeats bit for bit; the rounding (once there against open3d's own ICP, whose
+    # last bits varied) stays so that the results equal those of before on every input where
+    # the two ICPs agree (to ~1e-12)
+    transform = _settled(res.transformation, ROUND_DECIMALS)
     delta, tilt, dz = project_se2(transform)
     delta[2] = init[2] + se2.wrap_angle(delta[2] - init[2])  # continuous with the guess
     correction = float(np.hypot(*(delta[:2] - init[:2])))
     fitness = float(_settled(np.asarray(res.fitness), ROUND_DECIMALS))
-    rmse = (  # open3d reports 0 without inliers
-        float(_settled(np.asarray(res.inlier_rmse), ROUND_DECIMALS)) if fitness > 0.0 else math.nan
-    )
+    rmse_m = float(_settled(np.asarray(res.inlier_rmse_m), ROUND_DECIMALS))
+    rmse = rmse_m if fitness > 0.0 else math.nan  # 0 without inliers
     why = _rejection(fitness, rmse, correction, tilt, dz, cfg)
     return LoopClosureResult(not why, delta, fitness, rmse, why or "ok", correction)
