@@ -4,41 +4,36 @@ from __future__ import annotations
 
 import numpy as np
 
+from slam_uav.slam.chunked_rows import ChunkedRows
+
 
 class TrajectoryLog:
-    """Append-only log of timestamped 3D poses (grows in chunks, no per-sample reallocation)."""
+    """Append-only log of timestamped 3D poses, in fixed blocks
+    (:class:`~slam_uav.slam.chunked_rows.ChunkedRows`: no reallocation, memory that grows with
+    the samples). ``t``, ``xyz`` and ``quat_xyzw`` build a new array on each call."""
 
-    def __init__(self, capacity: int = 4096) -> None:
-        self._t = np.empty(capacity)
-        self._xyz = np.empty((capacity, 3))
-        self._q = np.empty((capacity, 4))
-        self._n = 0
+    def __init__(self) -> None:
+        self._rows = ChunkedRows(8)
 
     def append(self, t: float, xyz: np.ndarray, quat_xyzw: np.ndarray) -> None:
-        if self._n == len(self._t):
-            grow = len(self._t)
-            self._t = np.concatenate((self._t, np.empty(grow)))
-            self._xyz = np.concatenate((self._xyz, np.empty((grow, 3))))
-            self._q = np.concatenate((self._q, np.empty((grow, 4))))
-        self._t[self._n] = t
-        self._xyz[self._n] = xyz
-        self._q[self._n] = quat_xyzw
-        self._n += 1
+        x, y, z = np.asarray(xyz, dtype=float).reshape(3)
+        qx, qy, qz, qw = np.asarray(quat_xyzw, dtype=float).reshape(4)
+        self._rows.append((t, x, y, z, qx, qy, qz, qw))
 
     def __len__(self) -> int:
-        return self._n
+        return len(self._rows)
 
     @property
     def t(self) -> np.ndarray:
-        return self._t[: self._n]
+        return self._rows.columns(0, 1)[:, 0]
 
     @property
     def xyz(self) -> np.ndarray:
-        return self._xyz[: self._n]
+        return self._rows.columns(1, 4)
 
     @property
     def quat_xyzw(self) -> np.ndarray:
-        return self._q[: self._n]
+        return self._rows.columns(4, 8)
 
 
 def path_length_m(xyz: np.ndarray, planar: bool = True) -> float:

@@ -177,7 +177,7 @@ class Estimator:
             return
         waiting = _WaitingEpoch(epoch, self._front.tag_height_m())
         track = self._front.track
-        if len(track) and epoch.t > track.times_s[-1]:
+        if len(track) and epoch.t > track.last_time_s:
             self._uwb_waiting.append(waiting)  # for the scan of its time
             self._aid_blackout(waiting)
             return

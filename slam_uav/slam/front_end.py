@@ -28,6 +28,7 @@ import numpy as np
 from slam_uav.config import Config
 from slam_uav.slam import se2
 from slam_uav.slam.attitude import AttitudeFilter
+from slam_uav.slam.chunked_rows import ChunkedRows
 from slam_uav.slam.drag_velocity import drag_velocity_level
 from slam_uav.slam.motion_filter import MotionState, PlanarMotionFilter, rotate_xy
 from slam_uav.slam.odometry import KeyframeSelector, ScanOdometry
@@ -74,49 +75,50 @@ class _ImuSnapshot:
 class PoseTrack:
     """Timed body poses ``(x m, y m, yaw rad)`` in time order (the frame is the owner's).
 
-    Kept in numpy arrays that double when full (32 bytes a pose): the odometry track holds
-    every scan of the mission (40 Hz), which as Python lists of arrays cost ~150 bytes each.
-    ``times_s`` (N,) and ``poses`` (N, 3) are read-only views.
+    Kept in fixed blocks (:class:`~slam_uav.slam.chunked_rows.ChunkedRows`, 32 bytes a pose):
+    the odometry track holds every scan of the mission (40 Hz). ``times_s`` (N,) and ``poses``
+    (N, 3) are new read-only arrays on each call (the run's end reads them); ``last_time_s``
+    and :meth:`at` cost the same at any length.
     """
 
     def __init__(self) -> None:
-        self._t = np.zeros(256)
-        self._pose = np.zeros((256, 3))
-        self._n = 0
+        self._rows = ChunkedRows(4)
 
     def append(self, t: float, pose: np.ndarray) -> None:
-        if self._n == len(self._t):
-            self._t = np.concatenate((self._t, np.zeros(self._n)))
-            self._pose = np.concatenate((self._pose, np.zeros((self._n, 3))))
-        self._t[self._n] = t
-        self._pose[self._n] = pose
-        self._n += 1
+        p = np.asarray(pose, dtype=float).reshape(3)
+        self._rows.append((t, p[0], p[1], p[2]))
 
     @property
     def times_s(self) -> np.ndarray:
-        view = self._t[: self._n]
-        view.flags.writeable = False
-        return view
+        out = self._rows.columns(0, 1)[:, 0]
+        out.flags.writeable = False
+        return out
 
     @property
     def poses(self) -> np.ndarray:
-        view = self._pose[: self._n]
-        view.flags.writeable = False
-        return view
+        out = self._rows.columns(1, 4)
+        out.flags.writeable = False
+        return out
+
+    @property
+    def last_time_s(self) -> float:
+        """The newest pose's time, s (the track must not be empty)."""
+        return float(self._rows.row(-1)[0])
 
     def __len__(self) -> int:
-        return self._n
+        return len(self._rows)
 
     def at(self, t: float) -> np.ndarray:
         """Body pose at time ``t`` s, interpolated between the samples."""
-        ts = self._t[: self._n]
-        i = int(np.searchsorted(ts, t, side="left"))  # a view: no copy
+        n = len(self._rows)
+        i = self._rows.searchsorted(0, t)
         if i <= 0:
-            return self._pose[0].copy()
-        if i >= self._n:
-            return self._pose[self._n - 1].copy()
-        a, b = self._pose[i - 1].copy(), self._pose[i].copy()
-        w = (t - ts[i - 1]) / max(ts[i] - ts[i - 1], 1e-9)
+            return self._rows.row(0)[1:]
+        if i >= n:
+            return self._rows.row(n - 1)[1:]
+        before, after = self._rows.row(i - 1), self._rows.row(i)
+        a, b = before[1:], after[1:]
+        w = (t - before[0]) / max(after[0] - before[0], 1e-9)
         d = se2.between(a, b)
         return se2.compose(a, w * d)
 
