@@ -248,11 +248,16 @@ class LoopClosureResult:
     correction_m: float = math.nan
 
 
-def _extruded_cloud(o3d: ModuleType, points_xy: np.ndarray):
-    """open3d PointCloud of ``points_xy`` (N, 2) copied to every z in :data:`EXTRUDE_Z_M`."""
+def _extruded(points_xy: np.ndarray) -> np.ndarray:
+    """``points_xy`` (N, 2) copied to every z in :data:`EXTRUDE_Z_M`: (N * layers, 3), m."""
     xy = np.asarray(points_xy, dtype=np.float64)
     layers = [np.column_stack((xy, np.full(xy.shape[0], z))) for z in EXTRUDE_Z_M]
-    return o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.vstack(layers)))
+    return np.vstack(layers)
+
+
+def _extruded_cloud(o3d: ModuleType, points_xy: np.ndarray):
+    """open3d PointCloud of :func:`_extruded` ``points_xy``."""
+    return o3d.geometry.PointCloud(o3d.utility.Vector3dVector(_extruded(points_xy)))
 
 
 def _with_wall_normals(o3d: ModuleType, cloud):
@@ -278,10 +283,9 @@ def _run_icp(
     """Point-to-plane ICP of the extruded clouds from ``init`` (4x4): open3d's normals of the
     target, then :func:`~slam_uav.slam.point_to_plane.icp_point_to_plane` (open3d's iteration,
     repeatable)."""
-    source = _extruded_cloud(o3d, source_xy)
     target = _with_wall_normals(o3d, _extruded_cloud(o3d, target_xy))
     return icp_point_to_plane(
-        np.asarray(source.points),
+        _extruded(source_xy),
         np.asarray(target.points),
         np.asarray(target.normals),
         max_corr_m,
