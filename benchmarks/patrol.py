@@ -133,6 +133,9 @@ class PatrolPlanner:
     def stats(self) -> dict[str, Any]:
         return {
             "patrol_start_s": self.patrol_start_t,
+            # why the exploration ended ("explored", "unreachable"): a patrol that starts with
+            # the office half covered says which
+            "explore_done_reason": self.explorer.done_reason,
             "patrol_route_points": len(self.route),
             "patrol_laps": self.laps,
             "patrol_legs": self.legs,
