@@ -6,9 +6,12 @@ Generates a large office (``--area`` m², square: 60 m x 60 m by default, floor-
 exploration's destinations on the estimated map) and prints, for every tenth of the mission
 (by sim time): the iSAM2 update wall time median / p95 / max (ms), the per-scan estimator cost
 median / p95 (ms), the keyframes (all, and those still in the graph), the graph's factors and
-the process's resident memory (MB, at the tenth's end); then the final ATE, the growth of the
-resident memory after the first 10 minutes, and the commit. ``--json FILE`` also writes the
-table. Ground truth is used for the ATE only.
+the process's resident memory (MB, at the tenth's end) and, after the run, the position error
+(RMSE, m, against the truth) of the final keyframe trajectory and of the online track (each
+keyframe as the planner had it) over the keyframes of that tenth; then the final ATE, the
+share of UWB ranges rejected, the growth of the resident memory after the first 10 minutes,
+and the commit. ``--json FILE`` also writes the table. Ground truth is used for the errors
+only.
 
 Usage (from the repository root)::
 
@@ -28,6 +31,7 @@ import numpy as np
 import psutil
 
 from slam_uav.config import load_config
+from slam_uav.eval.trajectory_metrics import position_errors
 from slam_uav.mission import Mission, git_commit
 from slam_uav.world.floorplan import generate_floor_plan
 from slam_uav.world.world_source import resolve_world, write_spec
@@ -144,6 +148,31 @@ def tenths(samples: list[Sample], upd: np.ndarray, scan: np.ndarray, duration: f
     return rows
 
 
+def tenth_rmse(t_est: np.ndarray, xy_est: np.ndarray, truth, duration: float) -> list:
+    """RMSE (m) of the estimate's planar position against ``truth`` (a TrajectoryLog) over the
+    samples of each tenth of ``duration`` (sim s); None for a tenth without a sample."""
+    if len(t_est) == 0:
+        return [None] * 10
+    err, used = position_errors(t_est, xy_est, truth.t, truth.xyz[:, :2])
+    tenth = np.minimum((t_est[used] / (duration / 10)).astype(int), 9)
+    return [
+        round(float(np.sqrt(np.mean(err[tenth == k] ** 2))), 3) if np.any(tenth == k) else None
+        for k in range(10)
+    ]
+
+
+def add_errors(rows: list[dict], outcome, duration: float) -> None:
+    """The final trajectory's and the online track's error per tenth, into ``rows``."""
+    est, truth = outcome.estimator, outcome.trajectory_gt
+    fused, online = [None] * 10, [None] * 10
+    if est.initialised:
+        kf, track = est.trajectory(), est.online_track()
+        fused = tenth_rmse(kf.times_s, kf.poses[:, :2], truth, duration)
+        online = tenth_rmse(track.times_s, track.poses[:, :2], truth, duration)
+    for row, f, o in zip(rows, fused, online, strict=True):
+        row["fused_rmse_m"], row["online_rmse_m"] = f, o
+
+
 def print_table(rows: list[dict]) -> None:
     cols = list(rows[0])
     print(" | ".join(cols))
@@ -188,6 +217,7 @@ def main() -> int:
     upd, scan = np.array(stats.isam_update_ms), np.array(stats.scan_ms)
     hook.samples.append(_sample(outcome.results["sim_time_s"], outcome.estimator, psutil.Process()))
     rows = tenths(hook.samples, upd, scan, outcome.results["sim_time_s"])
+    add_errors(rows, outcome, outcome.results["sim_time_s"])
     res = outcome.results
     print(
         f"commit {git_commit()}  world {spec.name} ({spec.description})  start {args.start}  "
@@ -209,6 +239,12 @@ def main() -> int:
         f"{slam['ate_odometry_m']} m; loop closures {slam['loop_closures']}; coverage "
         f"{res['coverage']}; collisions {res['collisions']}; distance {res['distance_m']} m; "
         f"nav {res.get('nav_stats')}"
+    )
+    offered = slam["ranges"] + slam["ranges_rejected_nlos"] + slam["ranges_rejected_gate"]
+    print(
+        f"UWB ranges: {slam['ranges']} used, {slam['ranges_rejected_nlos']} rejected as NLOS "
+        f"({100.0 * slam['ranges_rejected_nlos'] / max(offered, 1):.1f} %), "
+        f"{slam['ranges_rejected_gate']} by the gate"
     )
     if args.json is not None:
         args.json.write_text(json.dumps({"rows": rows, "results": res}, indent=1, default=str))
