@@ -34,8 +34,9 @@ Interpretations and additions where the paper is silent, all configurable (``nav
 * Candidates outside the vehicle's flyable region (a doorway the lattice still shows closed,
   a room seen only through the narrow apex of the scan's view cone): when no candidate is
   reachable, the vehicle flies to the reachable cell nearest to the nearest candidate with a
-  line of sight to it, to look at it from close by, once per such spot; only when that gives
-  nothing for ``stall_timeout_s`` does the run end ``"unreachable"``.
+  line of sight to it, to look at it from close by, once per such spot (a flight whose way the
+  map closes before the spot is reached does not count); only when that gives nothing for
+  ``stall_timeout_s`` does the run end ``"unreachable"``.
 * In a team (``NavInput.team``): the next destination is chosen by distance minus
   ``team_utility_m`` times Burgard's discounted utility near the goals teammates claimed
   (:mod:`slam_uav.nav.coordination`), and a goal within half ``team_claim_radius_m`` of one a
@@ -96,6 +97,8 @@ class TargetPlanner:
         self._readmitted: list[int] = []  # re-admissions so far, per set_aside entry
         self._readmit_history: list[tuple[np.ndarray, int]] = []
         self.approaches: list[np.ndarray] = []  # spots flown to for a closer look
+        self.approach_flights = 0  # approach flights started (a forgotten spot's included)
+        self._approach_aborts: list[tuple[np.ndarray, int]] = []  # (spot, aborts near it)
         self._approaching = False
         self.goal: np.ndarray | None = None
         self.path: np.ndarray = np.zeros((0, 2))  # remaining waypoints, map frame
@@ -264,10 +267,28 @@ class TargetPlanner:
             if path is None:
                 continue
             self.approaches.append(spot)
+            self.approach_flights += 1
             self._set_goal(t, here, spot, path)
             self._approaching = True
             return True
         return False
+
+    def _forget_approach(self, spot: np.ndarray) -> None:
+        """An approach flight whose way the map closed never looked from ``spot``: forget the
+        spot, so that it (or a spot nearer, in the vehicle's region now) can be flown to when
+        the vehicle has no reachable candidate again. Otherwise a doorway that narrows in the
+        map during the flight leaves the vehicle hovering where it cannot see the doorway until
+        the run ends "unreachable". At most ``MAX_READMISSIONS`` times near one spot, so a
+        flickering map cannot make it fly there forever."""
+        near = 2 * self.cfg.reach_tolerance_m
+        n = 1 + max(
+            (k for q, k in self._approach_aborts if float(np.hypot(*(q - spot))) < near),
+            default=0,
+        )
+        self._approach_aborts.append((np.asarray(spot, dtype=float).copy(), n))
+        if n > MAX_READMISSIONS:
+            return
+        self.approaches = [a for a in self.approaches if float(np.hypot(*(a - spot))) > 1e-9]
 
     def _candidates(self, pg: PlanningGrid) -> np.ndarray:
         return find_open_spaces(
@@ -344,7 +365,9 @@ class TargetPlanner:
             if path is not None:
                 self.path = path
             elif pg.nearest_flyable(here, pg.required_clearance_m) is not None:
-                if not self._approaching:
+                if self._approaching:
+                    self._forget_approach(self.goal)
+                else:
                     self._set_aside(self.goal)  # a search from a free start failed
                 self.goal = None
                 self._approaching = False
@@ -389,6 +412,7 @@ class TargetPlanner:
         self.blacklist = [transform_xy(t, p)[0] for p in self.blacklist]
         self.set_aside = [transform_xy(t, p)[0] for p in self.set_aside]
         self.approaches = [transform_xy(t, p)[0] for p in self.approaches]
+        self._approach_aborts = [(transform_xy(t, p)[0], n) for p, n in self._approach_aborts]
         self._readmit_history = [(transform_xy(t, p)[0], n) for p, n in self._readmit_history]
         self.rule.reframe(t)
         if self.goal is not None:
@@ -408,7 +432,7 @@ class TargetPlanner:
             **({"team_yields": self.team_yields} if self._in_team else {}),
             "blacklisted": len(self.blacklist),
             "set_aside": len(self.set_aside),
-            "approaches": len(self.approaches),
+            "approaches": self.approach_flights,
             **self.rule.stats(),
             **timing_stats("plan", self.plan_ms),
             **timing_stats("replan", self.replan_ms),

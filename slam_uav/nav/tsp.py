@@ -470,7 +470,7 @@ class TspPlanner(TargetPlanner):
             "goals_dropped": self.goals_dropped,
             "blacklisted": len(self.blacklist),
             "set_aside": len(self.set_aside),
-            "approaches": len(self.approaches),
+            "approaches": self.approach_flights,
             **self.rule.stats(),
             **timing_stats("replan", self.replan_ms),
         }

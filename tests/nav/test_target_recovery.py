@@ -80,3 +80,48 @@ def test_a_spot_to_look_from_must_see_the_point():
     assert blind is not None and seeing is not None
     assert abs(blind[1] - 2.0) < 0.2 and not pg.sees(blind, behind)  # straight through the wall
     assert pg.sees(seeing, behind) and seeing[1] > 2.5  # up toward the doorway
+
+
+def _wall_at(grid: OccupancyGrid, x_m: float) -> OccupancyGrid:
+    """``grid`` with a full-height wall across the room at ``x_m``: the west room is cut in two."""
+    g = grid.copy()
+    xy = g.cell_to_world(*np.indices(g.shape).reshape(2, -1))
+    g._log_odds.reshape(-1)[(np.abs(xy[:, 0] - x_m) < 0.08) & (xy[:, 1] > 0.0)] = 3.5
+    return g
+
+
+def _check_now(planner: TargetPlanner, grid: OccupancyGrid, xy, t: float) -> None:
+    planner._last_check_t = -np.inf  # the periodic check is due
+    step(planner, grid, xy=xy, t=t)
+
+
+def test_an_approach_whose_way_the_map_closes_is_forgotten_and_flown_again():
+    """The map closes the way to the spot mid-flight (here: a wall appears between): the
+    spot was never looked from, so once the way opens again it is flown to again."""
+    open_map, closed = two_rooms(door_width_m=0.5), _wall_at(two_rooms(door_width_m=0.5), 3.0)
+    planner = TargetPlanner(TargetConfig(), 1.0)
+    step(planner, open_map)
+    spot = planner.goal.copy()
+    assert planner._approaching and spot[0] > 3.5
+    _check_now(planner, closed, xy=(2.0, 3.0), t=1.0)
+    assert planner.goal is None and not planner.approaches and not planner.done
+    step(planner, open_map, t=2.0)
+    assert planner._approaching and np.allclose(planner.goal, spot)
+    assert planner.stats()["approaches"] == 2
+
+
+def test_an_approach_closed_too_often_stays_remembered():
+    """A map that keeps closing the way to one spot cannot make the vehicle fly there forever:
+    after MAX_READMISSIONS aborted flights near it the spot counts as looked from."""
+    open_map, closed = two_rooms(door_width_m=0.5), _wall_at(two_rooms(door_width_m=0.5), 3.0)
+    planner = TargetPlanner(TargetConfig(), 1.0)
+    flights = 0
+    for k in range(MAX_READMISSIONS + 2):
+        step(planner, open_map, t=2.0 * k)
+        if planner.goal is None:
+            break
+        flights += 1
+        _check_now(planner, closed, xy=(2.0, 3.0), t=2.0 * k + 1.0)
+        assert planner.goal is None
+    assert flights == MAX_READMISSIONS + 1
+    assert len(planner.approaches) == 1 and planner.stats()["approaches"] == flights
