@@ -1,0 +1,89 @@
+"""Totals of one or more `bench nav` result stores: the soak's figures (issue 18 item 5).
+
+    python benchmarks/soak_totals.py runs/soak_a runs/soak_b [...]
+
+Each argument is a sweep's ``--out`` folder (its ``store/``) or a store itself. Prints, per
+folder and over all of them: records, failed runs, collisions, end reasons, the runs that did
+not complete, fused ATE (median / p95 / max, m, and the run of the max), sim time and distance
+(median / max), the nearest approach to an obstacle (m), and the commits the runs were made at.
+Reads only the checksummed records (corrupt files are counted, not read).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from slam_uav.bench.store import ResultStore
+
+
+def load(folder: Path) -> tuple[list[dict], list[dict], int]:
+    """``(results, failed records, corrupt files)`` of the store in or at ``folder``."""
+    root = folder / "store" if (folder / "store" / "records").is_dir() else folder
+    if not (root / "records").is_dir():
+        print(f"error: no result store in {folder}", file=sys.stderr)
+        raise SystemExit(2)
+    store = ResultStore(root)
+    records = list(store.records())
+    results = [r["result"]["results"] for r in records if r.get("result")]
+    failed = [r for r in records if r.get("error") or not r.get("result")]
+    return results, failed, len(store.corrupt)
+
+
+def summary(label: str, results: list[dict], failed: list[dict], corrupt: int) -> list[str]:
+    """Lines of the totals of ``results`` (each a run's results.json)."""
+    starts = dict(sorted(Counter(r["start"] for r in results).items()))
+    lines = [
+        f"{label}: {len(results) + len(failed)} records, {len(failed)} failed, {corrupt} corrupt, "
+        f"{sum(int(r['collisions']) for r in results)} collisions, "
+        f"{sum(bool(r['completed']) for r in results)} completed; reasons "
+        f"{dict(Counter(r['reason'] for r in results))}; "
+        f"{len({r['world'] for r in results})} worlds, starts {starts}"
+    ]
+    if not results:
+        return lines
+    for r in results:
+        if not r["completed"]:
+            lines.append(
+                f"  not completed: {r['world']} start {r['start']}: {r['reason']} at "
+                f"{r['sim_time_s']:g} s, coverage {r['coverage']:.3f}"
+            )
+    with_ate = [r for r in results if (r.get("slam") or {}).get("ate_fused_m") is not None]
+    if with_ate:
+        ate = np.array([r["slam"]["ate_fused_m"] for r in with_ate])
+        worst = with_ate[int(ate.argmax())]
+        lines.append(
+            f"  fused ATE median {np.median(ate):.3f} p95 {np.percentile(ate, 95):.3f} max "
+            f"{ate.max():.3f} m ({worst['world']} start {worst['start']})"
+        )
+    sim = np.array([r["sim_time_s"] for r in results])
+    dist = np.array([r["distance_m"] for r in results])
+    nearest = min(r["nav_stats"].get("min_obstacle_distance_m", np.inf) for r in results)
+    lines.append(
+        f"  sim time median {np.median(sim):.0f} max {sim.max():.0f} s; distance median "
+        f"{np.median(dist):.1f} max {dist.max():.1f} m; nearest obstacle {nearest:.3f} m; "
+        f"commits {sorted({str(r.get('commit')) for r in results})}"
+    )
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("folders", nargs="+", type=Path, help="sweep --out folders or stores")
+    args = ap.parse_args(argv)
+    every: tuple[list, list, int] = ([], [], 0)
+    for folder in args.folders:
+        results, failed, corrupt = load(folder)
+        print("\n".join(summary(str(folder), results, failed, corrupt)))
+        every = (every[0] + results, every[1] + failed, every[2] + corrupt)
+    if len(args.folders) > 1:
+        print("\n".join(summary("all", *every)))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
