@@ -215,11 +215,11 @@ def main() -> int:
     outcome = mission.run()
     stats = outcome.estimator.stats()
     upd, scan = np.array(stats.isam_update_ms), np.array(stats.scan_ms)
-    sim_s = outcome.results["sim_time_s"]
+    res = outcome.results
+    sim_s = res["sim_time_s"]
     hook.samples.append(_sample(sim_s, outcome.estimator, psutil.Process()))
     rows = tenths(hook.samples, upd, scan, sim_s)
     add_errors(rows, outcome, sim_s)
-    res = outcome.results
     print(
         f"commit {git_commit()}  world {spec.name} ({spec.description})  start {args.start}  "
         f"seed {args.seed}  sim {res['sim_time_s']:.1f} s  wall {res['wall_time_s']:.1f} s  "

@@ -6,7 +6,8 @@ Each argument is a sweep's ``--out`` folder (its ``store/``) or a store itself. 
 folder and over all of them: records, failed runs, collisions, end reasons, the runs that did
 not complete, fused ATE (median / p95 / max, m, and the run of the max), sim time and distance
 (median / max), the nearest approach to an obstacle (m), and the commits the runs were made at.
-Reads only the checksummed records (corrupt files are counted, not read).
+Reads what ``slam-uav report`` reads (:func:`~slam_uav.bench.folder.stored_runs`): the
+checksummed records of the folder's last sweeps (corrupt files are counted, not read).
 """
 
 from __future__ import annotations
@@ -18,27 +19,33 @@ from pathlib import Path
 
 import numpy as np
 
-from slam_uav.bench.store import ResultStore
+from slam_uav.bench.folder import stored_runs
+from slam_uav.bench.report import commits_of
+from slam_uav.errors import UserError
 
 
-def load(folder: Path) -> tuple[list[dict], list[dict], int]:
-    """``(results, failed records, corrupt files)`` of the store in or at ``folder``."""
-    root = folder / "store" if (folder / "store" / "records").is_dir() else folder
-    if not (root / "records").is_dir():
+def load(folder: Path) -> tuple[list[dict], int, int]:
+    """``(results, failed runs, corrupt files)`` of the last sweeps stored in ``folder`` (a
+    sweep's ``--out`` folder, or its ``store/``)."""
+    if folder.name == "store" and not (folder / "store").is_dir():
+        folder = folder.parent
+    if not (folder / "store" / "records").is_dir():
         print(f"error: no result store in {folder}", file=sys.stderr)
         raise SystemExit(2)
-    store = ResultStore(root)
-    records = list(store.records())
-    results = [r["result"]["results"] for r in records if r.get("result")]
-    failed = [r for r in records if r.get("error") or not r.get("result")]
-    return results, failed, len(store.corrupt)
+    try:
+        stored = stored_runs(folder)
+    except UserError as exc:  # an unreadable sweep manifest
+        print(f"error: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
+    runs = [run for kind in stored.by_kind.values() for run in kind]
+    return [run["results"] for run in runs], stored.failed, stored.corrupt
 
 
-def summary(label: str, results: list[dict], failed: list[dict], corrupt: int) -> list[str]:
+def summary(label: str, results: list[dict], failed: int, corrupt: int) -> list[str]:
     """Lines of the totals of ``results`` (each a run's results.json)."""
     starts = dict(sorted(Counter(r["start"] for r in results).items()))
     lines = [
-        f"{label}: {len(results) + len(failed)} records, {len(failed)} failed, {corrupt} corrupt, "
+        f"{label}: {len(results) + failed} records, {failed} failed, {corrupt} corrupt, "
         f"{sum(int(r['collisions']) for r in results)} collisions, "
         f"{sum(bool(r['completed']) for r in results)} completed; reasons "
         f"{dict(Counter(r['reason'] for r in results))}; "
@@ -66,7 +73,7 @@ def summary(label: str, results: list[dict], failed: list[dict], corrupt: int) -
     lines.append(
         f"  sim time median {np.median(sim):.0f} max {sim.max():.0f} s; distance median "
         f"{np.median(dist):.1f} max {dist.max():.1f} m; nearest obstacle {nearest:.3f} m; "
-        f"commits {sorted({str(r.get('commit')) for r in results})}"
+        f"commits {commits_of([{'results': r} for r in results])}"
     )
     return lines
 
@@ -75,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("folders", nargs="+", type=Path, help="sweep --out folders or stores")
     args = ap.parse_args(argv)
-    every: tuple[list, list, int] = ([], [], 0)
+    every: tuple[list, int, int] = ([], 0, 0)
     for folder in args.folders:
         results, failed, corrupt = load(folder)
         print("\n".join(summary(str(folder), results, failed, corrupt)))

@@ -58,6 +58,8 @@ class StoredRuns:
     """Whether sweep manifests chose the runs (else: every stored run)."""
     corrupt: int = 0
     """Corrupt records ignored."""
+    failed: int = 0
+    """Records of failed runs (of the same sweeps) left out."""
 
 
 def _manifest_keys(folder: Path) -> set[str] | None:
@@ -85,11 +87,13 @@ def stored_runs(folder: Path) -> StoredRuns:
     store = ResultStore(folder / "store")
     if not store.records_dir.is_dir():
         raise UserError(f"{folder} holds no result store (expected {store.records_dir})")
-    records = [r for r in store.records() if r["status"] == "ok"]
+    records = list(store.records())
     keep = _manifest_keys(folder)
     if keep is not None:  # the last sweep of each kind, not every record the folder ever held
         records = [r for r in records if r["key"] in keep]
-    stored = StoredRuns(from_manifests=keep is not None, corrupt=len(store.corrupt))
+    failed = sum(r["status"] != "ok" for r in records)
+    records = [r for r in records if r["status"] == "ok"]
+    stored = StoredRuns(from_manifests=keep is not None, corrupt=len(store.corrupt), failed=failed)
     for kind in sorted({r["spec"]["kind"] for r in records}):
         stored.by_kind[kind] = [
             r["result"] for r in sorted(records, key=_report_order) if r["spec"]["kind"] == kind
